@@ -52,7 +52,9 @@ pub enum SsError {
         name: String,
     },
     /// A channel name is empty or contains white space or a comma.
-    #[error("{kind} channel name '{name}' is not valid: names are non-empty and have no white space or commas")]
+    #[error(
+        "{kind} channel name '{name}' is not valid: names are non-empty and have no white space or commas"
+    )]
     BadChannelName {
         /// `"input"` or `"output"`.
         kind: &'static str,
@@ -93,7 +95,9 @@ pub enum SsError {
         pole: Complex64,
     },
     /// `I + G_yu K` (or `I ∓ D₁D₂` for a state-space feedback) is singular.
-    #[error("the feedback loop is ill-posed at {omega_rad_s} rad/s: I + G K is singular (reciprocal condition {rcond:.3e})")]
+    #[error(
+        "the feedback loop is ill-posed at {omega_rad_s} rad/s: I + G K is singular (reciprocal condition {rcond:.3e})"
+    )]
     IllPosedLoop {
         /// The frequency, rad/s (`f64::INFINITY` for the static, D-matrix test).
         omega_rad_s: f64,

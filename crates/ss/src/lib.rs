@@ -1,7 +1,40 @@
-//! tmp
+//! The state-space core of rotorvib: plants with named channels, their frequency response,
+//! interconnection and poles.
+//!
+//! A plant is `ẋ = Ax + Bu`, `y = Cx + Du` ([`StateSpace`]) with every input and output a named
+//! [`Channel`] carrying a [`Quantity`] in SI units. Its frequency response
+//! `G(jω) = C(jωI − A)⁻¹B + D` is prepared once by [`FrequencyResponse::prepare`], which picks
+//! the fastest kernel that stays accurate (modal blocks, real eigendecomposition, Hessenberg) and
+//! says which; sweeps run in parallel over frequencies with identical numbers for any thread
+//! count. A frequency on a pole is an error, never `inf`.
+//!
+//! Devices are attached in the frequency domain by [`LoopBlocks::close`]
+//! (`y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`) or in state space by [`feedback`]
+//! (python-control's semantics). [`poles`], [`damp`] and [`stability`] give the modal figures and
+//! the verdict, with rigid-body poles reported apart.
+//!
+//! This crate knows no files, no TOML and no device physics: those live above it. Conventions
+//! (units, phasors `x(t) = Re(X e^{jωt})` with peak amplitudes, the device sign) are in
+//! docs/theory.md.
+#![deny(missing_docs)]
+
 pub mod channel;
 pub mod error;
+pub mod freqresp;
+pub mod interconnect;
+pub mod poles;
 pub mod statespace;
-pub use channel::*;
+pub mod synth;
+
+pub use channel::{Channel, Quantity};
 pub use error::SsError;
+pub use freqresp::{
+    FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE, Parallelism,
+    PathChoice, Pole, PrepReport,
+};
+pub use interconnect::{
+    ClosedResponse, FeedbackSign, ILL_POSED_RCOND, LoopBlocks, append, feedback, parallel, series,
+    static_gain,
+};
+pub use poles::{PoleClass, PoleInfo, Stability, damp, poles, stability};
 pub use statespace::StateSpace;

@@ -245,7 +245,11 @@ impl StateSpace {
     /// # Errors
     /// [`SsError::UnknownChannel`] for an index out of range; [`SsError::DuplicateChannel`] if an
     /// index repeats.
-    pub fn select_indices(&self, outputs: &[usize], inputs: &[usize]) -> Result<StateSpace, SsError> {
+    pub fn select_indices(
+        &self,
+        outputs: &[usize],
+        inputs: &[usize],
+    ) -> Result<StateSpace, SsError> {
         for &i in inputs {
             if i >= self.n_inputs() {
                 return Err(SsError::UnknownChannel {
@@ -282,12 +286,25 @@ impl StateSpace {
     ///
     /// # Errors
     /// As [`StateSpace::new`] for the channel lists.
-    pub fn with_channels(self, inputs: Vec<Channel>, outputs: Vec<Channel>) -> Result<Self, SsError> {
+    pub fn with_channels(
+        self,
+        inputs: Vec<Channel>,
+        outputs: Vec<Channel>,
+    ) -> Result<Self, SsError> {
         StateSpace::new(self.a, self.b, self.c, self.d, inputs, outputs)
     }
 
     /// Consumes the plant and returns `(A, B, C, D, inputs, outputs)`.
-    pub fn into_parts(self) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Vec<Channel>, Vec<Channel>) {
+    pub fn into_parts(
+        self,
+    ) -> (
+        Mat<f64>,
+        Mat<f64>,
+        Mat<f64>,
+        Mat<f64>,
+        Vec<Channel>,
+        Vec<Channel>,
+    ) {
         (self.a, self.b, self.c, self.d, self.inputs, self.outputs)
     }
 }
