@@ -1,1 +1,39 @@
-fn main(){}
+//! `rotorvib`: the command-line front of the rotorvib workspace.
+//!
+//! Only this binary prints, exits and parses arguments; the library crates return data and typed
+//! errors. Every command validates its whole input before it writes anything, and writes its
+//! outputs through a temporary file that is renamed into place only on success.
+
+mod frf;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Rotorcraft vibration analysis: plants, absorbers as feedback loops, seated occupants.
+#[derive(Debug, Parser)]
+#[command(name = "rotorvib", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Frequency response of a state-space plant given as Matrix Market files.
+    Frf(frf::FrfArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Frf(args) => frf::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

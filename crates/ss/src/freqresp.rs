@@ -181,6 +181,8 @@ struct BlockModel {
 struct HessModel {
     h: Vec<f64>,
     cq: Mat<f64>,
+    /// `CQ` again, row-major, for contiguous inner products.
+    cq_rows: Vec<f64>,
     qtb: Mat<f64>,
 }
 
@@ -269,8 +271,10 @@ pub struct FrfScratch {
     yi: Mat<f64>,
     gr: Mat<f64>,
     gi: Mat<f64>,
-    w: Vec<c64>,
-    x: Vec<c64>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
+    xr: Vec<f64>,
+    xi: Vec<f64>,
 }
 
 impl Default for FrfScratch {
@@ -280,8 +284,10 @@ impl Default for FrfScratch {
             yi: Mat::zeros(0, 0),
             gr: Mat::zeros(0, 0),
             gi: Mat::zeros(0, 0),
-            w: Vec::new(),
-            x: Vec::new(),
+            wr: Vec::new(),
+            wi: Vec::new(),
+            xr: Vec::new(),
+            xi: Vec::new(),
         }
     }
 }
@@ -676,7 +682,7 @@ impl FrequencyResponse {
             m,
             d: sys.d().clone(),
             poles,
-            kernel: Kernel::Hess(HessModel { h: hrow, cq, qtb }),
+            kernel: Kernel::Hess(HessModel::new(hrow, cq, qtb)),
             report,
         })
     }
@@ -872,11 +878,9 @@ impl FrequencyResponse {
                 l: rows(&bm.l),
                 r: cols(&bm.r),
             }),
-            Kernel::Hess(hm) => Kernel::Hess(HessModel {
-                h: hm.h.clone(),
-                cq: rows(&hm.cq),
-                qtb: cols(&hm.qtb),
-            }),
+            Kernel::Hess(hm) => {
+                Kernel::Hess(HessModel::new(hm.h.clone(), rows(&hm.cq), cols(&hm.qtb)))
+            }
             Kernel::Dense(dm) => Kernel::Dense(DenseModel {
                 a: dm.a.clone(),
                 b: cols(&dm.b),
@@ -1076,9 +1080,73 @@ impl BlockModel {
     }
 }
 
+/// `Σ (ar + j ai)(br + j bi)` over equal-length slices, with four independent lanes so that the
+/// compiler can vectorise the reduction.
+#[inline]
+fn cdot(ar: &[f64], ai: &[f64], br: &[f64], bi: &[f64]) -> (f64, f64) {
+    let n = ar.len();
+    let (ar, ai, br, bi) = (&ar[..n], &ai[..n], &br[..n], &bi[..n]);
+    let mut re = [0.0f64; 4];
+    let mut im = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let o = 4 * c;
+        for l in 0..4 {
+            let (xr, xi, yr, yi) = (ar[o + l], ai[o + l], br[o + l], bi[o + l]);
+            re[l] += xr * yr - xi * yi;
+            im[l] += xr * yi + xi * yr;
+        }
+    }
+    let mut r = (re[0] + re[1]) + (re[2] + re[3]);
+    let mut i = (im[0] + im[1]) + (im[2] + im[3]);
+    for k in 4 * chunks..n {
+        r += ar[k] * br[k] - ai[k] * bi[k];
+        i += ar[k] * bi[k] + ai[k] * br[k];
+    }
+    (r, i)
+}
+
+/// `(Σ a·br, Σ a·bi)` with four lanes.
+#[inline]
+fn rdot2(a: &[f64], br: &[f64], bi: &[f64]) -> (f64, f64) {
+    let n = a.len();
+    let (br, bi) = (&br[..n], &bi[..n]);
+    let mut re = [0.0f64; 4];
+    let mut im = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let o = 4 * c;
+        for l in 0..4 {
+            re[l] += a[o + l] * br[o + l];
+            im[l] += a[o + l] * bi[o + l];
+        }
+    }
+    let mut r = (re[0] + re[1]) + (re[2] + re[3]);
+    let mut i = (im[0] + im[1]) + (im[2] + im[3]);
+    for k in 4 * chunks..n {
+        r += a[k] * br[k];
+        i += a[k] * bi[k];
+    }
+    (r, i)
+}
+
 impl HessModel {
+    fn new(h: Vec<f64>, cq: Mat<f64>, qtb: Mat<f64>) -> Self {
+        let n = cq.ncols();
+        let cq_rows = (0..cq.nrows() * n).map(|k| cq[(k / n, k % n)]).collect();
+        HessModel {
+            h,
+            cq,
+            cq_rows,
+            qtb,
+        }
+    }
+
     /// Solves `(sI − H) X = QᵀB` by Gaussian elimination with adjacent-row pivoting (O(n²) for
     /// the factorisation, O(n²) per column for the back substitution), then `G = (CQ) X + D`.
+    ///
+    /// Complex numbers are kept as separate real and imaginary arrays (row-major `W`, one
+    /// contiguous vector per right-hand side), so that the inner products vectorise.
     fn eval_into(
         &self,
         s: c64,
@@ -1089,72 +1157,85 @@ impl HessModel {
     ) {
         let m = self.qtb.ncols();
         let p = self.cq.nrows();
-        // Row-major working copies.
-        sc.w.clear();
-        sc.w.extend(self.h.iter().map(|&h| c64::new(-h, 0.0)));
+        sc.wr.clear();
+        sc.wr.extend(self.h.iter().map(|&h| -h));
+        sc.wi.clear();
+        sc.wi.resize(n * n, 0.0);
         for i in 0..n {
-            sc.w[i * n + i] += s;
+            sc.wr[i * n + i] += s.re;
+            sc.wi[i * n + i] += s.im;
         }
-        sc.x.clear();
-        sc.x.extend((0..n * m).map(|idx| c64::new(self.qtb[(idx / m, idx % m)], 0.0)));
-        let w = &mut sc.w;
-        let x = &mut sc.x;
+        // Right-hand sides, RHS-major: x[j*n + i].
+        sc.xr.clear();
+        sc.xr
+            .extend((0..n * m).map(|idx| self.qtb[(idx % n, idx / n)]));
+        sc.xi.clear();
+        sc.xi.resize(n * m, 0.0);
+        let (wr, wi, xr, xi) = (&mut sc.wr, &mut sc.wi, &mut sc.xr, &mut sc.xi);
         for k in 0..n.saturating_sub(1) {
-            let (piv, sub) = (w[k * n + k], w[(k + 1) * n + k]);
-            if sub.norm_sqr() > piv.norm_sqr() {
+            let (k0, k1) = (k * n, (k + 1) * n);
+            let piv2 = wr[k0 + k] * wr[k0 + k] + wi[k0 + k] * wi[k0 + k];
+            let sub2 = wr[k1 + k] * wr[k1 + k] + wi[k1 + k] * wi[k1 + k];
+            if sub2 > piv2 {
                 for j in k..n {
-                    w.swap(k * n + j, (k + 1) * n + j);
+                    wr.swap(k0 + j, k1 + j);
+                    wi.swap(k0 + j, k1 + j);
                 }
                 for j in 0..m {
-                    x.swap(k * m + j, (k + 1) * m + j);
+                    xr.swap(j * n + k, j * n + k + 1);
+                    xi.swap(j * n + k, j * n + k + 1);
                 }
             }
-            let piv = w[k * n + k];
-            let sub = w[(k + 1) * n + k];
-            if sub != c64::new(0.0, 0.0) {
-                let l = sub / piv;
-                let (top, bottom) = w.split_at_mut((k + 1) * n);
-                let row_k = &top[k * n..k * n + n];
-                let row_k1 = &mut bottom[..n];
-                row_k1[k] = c64::new(0.0, 0.0);
-                for j in k + 1..n {
-                    row_k1[j] -= l * row_k[j];
-                }
-                let (xt, xb) = x.split_at_mut((k + 1) * m);
-                for j in 0..m {
-                    xb[j] -= l * xt[k * m + j];
-                }
+            let piv = c64::new(wr[k0 + k], wi[k0 + k]);
+            let sub = c64::new(wr[k1 + k], wi[k1 + k]);
+            if sub.re == 0.0 && sub.im == 0.0 {
+                continue;
             }
-        }
-        // Back substitution, all right-hand sides at once (row i of X against rows below it).
-        for i in (0..n).rev() {
-            let (xi_part, below) = x.split_at_mut((i + 1) * m);
-            let xi = &mut xi_part[i * m..];
-            let row = &w[i * n..i * n + n];
-            for (l, &r) in row.iter().enumerate().skip(i + 1) {
-                let xl = &below[(l - i - 1) * m..(l - i) * m];
-                for (a, &b) in xi.iter_mut().zip(xl) {
-                    *a -= r * b;
+            let l = sub / piv;
+            let (lr, li) = (l.re, l.im);
+            {
+                let (tr, br) = wr.split_at_mut(k1);
+                let (ti, bi) = wi.split_at_mut(k1);
+                let (r0r, r0i) = (&tr[k0 + k + 1..k0 + n], &ti[k0 + k + 1..k0 + n]);
+                let (r1r, r1i) = (&mut br[k + 1..n], &mut bi[k + 1..n]);
+                for (((a_r, a_i), &b_r), &b_i) in
+                    r1r.iter_mut().zip(r1i.iter_mut()).zip(r0r).zip(r0i)
+                {
+                    *a_r -= lr * b_r - li * b_i;
+                    *a_i -= lr * b_i + li * b_r;
                 }
+                br[k] = 0.0;
+                bi[k] = 0.0;
             }
-            let inv = row[i].inv();
-            for a in xi.iter_mut() {
-                *a *= inv;
-            }
-        }
-        // G = (CQ) X + D, with CQ stored column-major: accumulate column by column of CQ.
-        for i in 0..p {
             for j in 0..m {
-                out[(i, j)] = c64::new(d[(i, j)], 0.0);
+                let (b_r, b_i) = (xr[j * n + k], xi[j * n + k]);
+                xr[j * n + k + 1] -= lr * b_r - li * b_i;
+                xi[j * n + k + 1] -= lr * b_i + li * b_r;
             }
         }
-        for l in 0..n {
-            let xl = &x[l * m..(l + 1) * m];
+        // Back substitution, one right-hand side at a time: rows of W against x below.
+        for j in 0..m {
+            let (xr_j, xi_j) = (&mut xr[j * n..(j + 1) * n], &mut xi[j * n..(j + 1) * n]);
+            for i in (0..n).rev() {
+                let (dr, di) = cdot(
+                    &wr[i * n + i + 1..i * n + n],
+                    &wi[i * n + i + 1..i * n + n],
+                    &xr_j[i + 1..],
+                    &xi_j[i + 1..],
+                );
+                let num = c64::new(xr_j[i] - dr, xi_j[i] - di);
+                let v = num / c64::new(wr[i * n + i], wi[i * n + i]);
+                xr_j[i] = v.re;
+                xi_j[i] = v.im;
+            }
+        }
+        // G = (CQ) X + D.
+        for j in 0..m {
+            let (xr_j, xi_j) = (&xr[j * n..(j + 1) * n], &xi[j * n..(j + 1) * n]);
             for i in 0..p {
-                let c = self.cq[(i, l)];
-                for (j, &b) in xl.iter().enumerate() {
-                    out[(i, j)] += b * c;
-                }
+                let row = &self.cq_rows[i * n..(i + 1) * n];
+                let (acc_r, acc_i) = rdot2(row, xr_j, xi_j);
+                out[(i, j)] = c64::new(d[(i, j)] + acc_r, acc_i);
             }
         }
     }

@@ -1,0 +1,334 @@
+//! `rotorvib frf`: the frequency response of a state-space plant from Matrix Market files.
+
+use crate::output::AtomicFile;
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use faer::Mat;
+use rotorvib_io::{Matrix, read_matrix_market};
+use rotorvib_ss::{
+    Channel, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, Parallelism, Quantity, SsError,
+    StateSpace,
+};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `rotorvib frf`.
+#[derive(Debug, Args)]
+pub struct FrfArgs {
+    /// State matrix A (n×n), Matrix Market.
+    #[arg(long = "a", value_name = "A.mtx")]
+    a: PathBuf,
+    /// Input matrix B (n×m), Matrix Market.
+    #[arg(long = "b", value_name = "B.mtx")]
+    b: PathBuf,
+    /// Output matrix C (p×n), Matrix Market.
+    #[arg(long = "c", value_name = "C.mtx")]
+    c: PathBuf,
+    /// Feedthrough matrix D (p×m), Matrix Market; zero when omitted.
+    #[arg(long = "d", value_name = "D.mtx")]
+    d: Option<PathBuf>,
+    /// File with one frequency ω in rad/s per line (blank lines and lines starting with # are skipped).
+    #[arg(long, value_name = "FILE", conflicts_with = "freq_hz")]
+    omega_file: Option<PathBuf>,
+    /// Frequency grid in Hz: LO,HI,N (N points from LO to HI inclusive).
+    #[arg(long, value_name = "LO,HI,N", required_unless_present = "omega_file")]
+    freq_hz: Option<String>,
+    /// Log-spaced grid (with --freq-hz); linear otherwise.
+    #[arg(long, requires = "freq_hz")]
+    log: bool,
+    /// Input channel names: a comma-separated list, or a file with one name per line (default u1, u2, …).
+    #[arg(long, value_name = "LIST|FILE")]
+    input_names: Option<String>,
+    /// Output channel names: a comma-separated list, or a file with one name per line (default y1, y2, …).
+    #[arg(long, value_name = "LIST|FILE")]
+    output_names: Option<String>,
+    /// Worker threads for the sweep (default: all cores).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Kernel: auto, modal, eigen, hessenberg or dense-lu.
+    #[arg(long, value_name = "PATH", default_value = "auto")]
+    path: String,
+    /// Output CSV: omega_rad_s,output,input,re,im.
+    #[arg(long, value_name = "frf.csv")]
+    out: PathBuf,
+}
+
+fn read_real(path: &Path, role: &str) -> Result<Mat<f64>> {
+    match read_matrix_market(path)? {
+        Matrix::Real(m) => Ok(m),
+        Matrix::Complex(_) => bail!(
+            "{}: the {role} matrix must be real, the file holds complex values",
+            path.display()
+        ),
+    }
+}
+
+/// A comma-separated list, or the lines of a file when the argument names an existing file.
+fn read_names(arg: &str, expected: usize, kind: &str) -> Result<Vec<String>> {
+    let p = Path::new(arg);
+    let names: Vec<String> = if !arg.contains(',') && p.is_file() {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+        text.lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .map(String::from)
+            .collect()
+    } else {
+        arg.split(',').map(|s| s.trim().to_string()).collect()
+    };
+    if names.len() != expected {
+        bail!(
+            "{kind} names: {} given ({arg}), but the plant has {expected} {kind}s",
+            names.len()
+        );
+    }
+    Ok(names)
+}
+
+/// Parses `LO,HI,N` into ω in rad/s.
+pub fn parse_grid(spec: &str, log: bool) -> Result<Vec<f64>> {
+    let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
+    let [lo, hi, n] = parts[..] else {
+        bail!("--freq-hz takes LO,HI,N (three comma-separated values), got '{spec}'");
+    };
+    let lo: f64 = lo
+        .parse()
+        .map_err(|_| anyhow!("--freq-hz: LO '{lo}' is not a number"))?;
+    let hi: f64 = hi
+        .parse()
+        .map_err(|_| anyhow!("--freq-hz: HI '{hi}' is not a number"))?;
+    let n: usize = n
+        .parse()
+        .map_err(|_| anyhow!("--freq-hz: N '{n}' is not a whole number"))?;
+    if !lo.is_finite() || !hi.is_finite() || lo < 0.0 || hi < 0.0 {
+        bail!("--freq-hz: LO and HI must be finite and non-negative, got {lo} and {hi}");
+    }
+    if n == 0 {
+        bail!("--freq-hz: N must be at least 1");
+    }
+    if n > 1 && hi <= lo {
+        bail!("--freq-hz: the range {lo}..{hi} Hz is empty (HI must exceed LO for N > 1)");
+    }
+    if log && lo <= 0.0 {
+        bail!("--freq-hz with --log: LO must be positive, got {lo}");
+    }
+    let two_pi = 2.0 * std::f64::consts::PI;
+    Ok((0..n)
+        .map(|k| {
+            let t = if n > 1 {
+                k as f64 / (n - 1) as f64
+            } else {
+                0.0
+            };
+            let f = if log {
+                lo * (hi / lo).powf(t)
+            } else {
+                lo + (hi - lo) * t
+            };
+            two_pi * f
+        })
+        .collect())
+}
+
+fn read_omega_file(path: &Path) -> Result<Vec<f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let w: f64 = t
+            .parse()
+            .map_err(|_| anyhow!("{}:{}: '{t}' is not a number", path.display(), i + 1))?;
+        if !w.is_finite() || w < 0.0 {
+            bail!(
+                "{}:{}: frequency {t} rad/s must be finite and non-negative",
+                path.display(),
+                i + 1
+            );
+        }
+        out.push(w);
+    }
+    if out.is_empty() {
+        bail!("{}: no frequencies in the file", path.display());
+    }
+    Ok(out)
+}
+
+fn describe_ss_error(e: SsError, args: &FrfArgs) -> anyhow::Error {
+    let file = |name: &str| -> String {
+        match name {
+            "A" => args.a.display().to_string(),
+            "B" => args.b.display().to_string(),
+            "C" => args.c.display().to_string(),
+            "D" => args
+                .d
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| "D".into()),
+            other => other.to_string(),
+        }
+    };
+    match &e {
+        SsError::Dimension { name, .. } | SsError::NonFinite { name, .. } => {
+            anyhow!("{}: {e}", file(name))
+        }
+        _ => anyhow!(e),
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &FrfArgs) -> Result<()> {
+    // Everything is read and checked before anything is written.
+    let path_choice = if args.path == "auto" {
+        FrfOptions::auto()
+    } else {
+        let p = FrfPath::parse(&args.path).ok_or_else(|| {
+            anyhow!(
+                "--path: '{}' is not one of auto, modal, eigen, hessenberg, dense-lu",
+                args.path
+            )
+        })?;
+        FrfOptions::forced(p)
+    };
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    let omegas = match (&args.omega_file, &args.freq_hz) {
+        (Some(f), _) => read_omega_file(f)?,
+        (None, Some(spec)) => parse_grid(spec, args.log)?,
+        (None, None) => bail!("give --omega-file or --freq-hz"),
+    };
+    let a = read_real(&args.a, "A")?;
+    let b = read_real(&args.b, "B")?;
+    let c = read_real(&args.c, "C")?;
+    let d = match &args.d {
+        Some(p) => read_real(p, "D")?,
+        None => Mat::zeros(c.nrows(), b.ncols()),
+    };
+    // Shapes first (with default names), then the names the user gave.
+    let sys = StateSpace::unnamed(a, b, c, d).map_err(|e| describe_ss_error(e, args))?;
+    let (m, p) = (sys.n_inputs(), sys.n_outputs());
+    let inputs = match &args.input_names {
+        Some(s) => read_names(s, m, "input")?
+            .into_iter()
+            .map(|n| Channel::new(n, Quantity::Signal))
+            .collect(),
+        None => Channel::numbered("u", m, Quantity::Signal),
+    };
+    let outputs = match &args.output_names {
+        Some(s) => read_names(s, p, "output")?
+            .into_iter()
+            .map(|n| Channel::new(n, Quantity::Signal))
+            .collect(),
+        None => Channel::numbered("y", p, Quantity::Signal),
+    };
+    let sys = sys.with_channels(inputs, outputs)?;
+
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let t0 = Instant::now();
+    let frf = FrequencyResponse::prepare(&sys, &path_choice)?;
+    let t_prep = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let grid = if threads == 1 {
+        frf.sweep(&omegas, Parallelism::Sequential)?
+    } else {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .context("cannot start the thread pool")?;
+        pool.install(|| frf.sweep(&omegas, Parallelism::Rayon))?
+    };
+    let t_sweep = t1.elapsed().as_secs_f64();
+
+    write_csv(&args.out, &sys, &grid)?;
+    report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
+    Ok(())
+}
+
+fn write_csv(path: &Path, sys: &StateSpace, grid: &FrfGrid) -> Result<()> {
+    let mut file = AtomicFile::create(path)?;
+    {
+        let w = file.writer();
+        let err = |e: std::io::Error| anyhow!("cannot write {}: {e}", path.display());
+        writeln!(w, "omega_rad_s,output,input,re,im").map_err(err)?;
+        for (k, &om) in grid.omegas_rad_s().iter().enumerate() {
+            for (i, out) in sys.outputs().iter().enumerate() {
+                for (j, inp) in sys.inputs().iter().enumerate() {
+                    let g = grid.get(k, i, j);
+                    writeln!(w, "{om},{},{},{:e},{:e}", out.name, inp.name, g.re, g.im)
+                        .map_err(err)?;
+                }
+            }
+        }
+    }
+    file.commit()
+}
+
+fn report(
+    sys: &StateSpace,
+    frf: &FrequencyResponse,
+    grid: &FrfGrid,
+    t_prep: f64,
+    t_sweep: f64,
+    threads: usize,
+    out: &Path,
+) {
+    let rep = frf.report();
+    println!(
+        "plant: {} states, {} inputs, {} outputs; {} frequencies",
+        sys.n_states(),
+        sys.n_inputs(),
+        sys.n_outputs(),
+        grid.omegas_rad_s().len()
+    );
+    let cond = rep
+        .eigvec_condition
+        .map(|k| format!(", eigenvector basis condition {k:.3e}"))
+        .unwrap_or_default();
+    println!("path: {}{cond}", rep.path.name());
+    if let Some(why) = &rep.fallback_reason {
+        println!("  (left the eigen path: {why})");
+    }
+    println!(
+        "time: preparation {:.3} ms, sweep {:.3} ms on {threads} thread{}",
+        t_prep * 1e3,
+        t_sweep * 1e3,
+        if threads == 1 { "" } else { "s" }
+    );
+    println!();
+    println!(
+        "{:<24} {:<24} {:>14} {:>12}",
+        "output", "input", "peak |G|", "at Hz"
+    );
+    let nf = grid.omegas_rad_s().len();
+    for (i, o) in sys.outputs().iter().enumerate() {
+        for (j, u) in sys.inputs().iter().enumerate() {
+            let (mut best, mut at) = (0.0f64, 0usize);
+            for k in 0..nf {
+                let v = grid.get(k, i, j).norm();
+                if v > best {
+                    best = v;
+                    at = k;
+                }
+            }
+            let f_hz = grid.omegas_rad_s()[at] / (2.0 * std::f64::consts::PI);
+            println!(
+                "{:<24} {:<24} {:>14.6e} {:>12.4}",
+                o.name, u.name, best, f_hz
+            );
+        }
+    }
+    println!();
+    println!(
+        "wrote {} ({} rows)",
+        out.display(),
+        nf * sys.n_outputs() * sys.n_inputs()
+    );
+}
