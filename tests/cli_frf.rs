@@ -90,7 +90,7 @@ fn frf_of_the_example_plant_matches_its_physical_model() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let stdout = String::from_utf8_lossy(&o.stdout);
         assert!(
-            stdout.contains("path: hessenberg"),
+            stdout.contains("path: block-diagonal"),
             "a free-free plant leaves the eigen path: {stdout}"
         );
         let rows = read_csv(&out);

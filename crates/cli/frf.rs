@@ -46,7 +46,7 @@ pub struct FrfArgs {
     /// Worker threads for the sweep (default: all cores).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
-    /// Kernel: auto, modal, eigen, hessenberg or dense-lu.
+    /// Kernel: auto, modal, eigen, block-diagonal, hessenberg or dense-lu.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     path: String,
     /// Output CSV: omega_rad_s,output,input,re,im.
@@ -189,7 +189,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     } else {
         let p = FrfPath::parse(&args.path).ok_or_else(|| {
             anyhow!(
-                "--path: '{}' is not one of auto, modal, eigen, hessenberg, dense-lu",
+                "--path: '{}' is not one of auto, modal, eigen, block-diagonal, hessenberg, dense-lu",
                 args.path
             )
         })?;

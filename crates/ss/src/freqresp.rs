@@ -47,6 +47,10 @@ pub enum FrfPath {
     Modal,
     /// Real eigendecomposition to block-diagonal form.
     Eigen,
+    /// Eigendecomposition for the well-conditioned eigenvalues, with the ill-conditioned ones
+    /// (defective or clustered, such as rigid-body Jordan blocks) kept together in one small
+    /// dense block that is solved exactly at each frequency.
+    BlockDiagonal,
     /// Hessenberg reduction and a structured solve per frequency.
     Hessenberg,
     /// Dense complex LU per frequency (reference).
@@ -59,6 +63,7 @@ impl FrfPath {
         match self {
             FrfPath::Modal => "modal",
             FrfPath::Eigen => "eigen",
+            FrfPath::BlockDiagonal => "block-diagonal",
             FrfPath::Hessenberg => "hessenberg",
             FrfPath::DenseLu => "dense-lu",
         }
@@ -69,6 +74,7 @@ impl FrfPath {
         match s {
             "modal" => Some(FrfPath::Modal),
             "eigen" => Some(FrfPath::Eigen),
+            "block-diagonal" => Some(FrfPath::BlockDiagonal),
             "hessenberg" => Some(FrfPath::Hessenberg),
             "dense-lu" | "dense" => Some(FrfPath::DenseLu),
             _ => None,
@@ -127,6 +133,8 @@ pub struct PrepReport {
     pub eigvec_condition: Option<f64>,
     /// Why the automatic choice left the eigen path, if it did.
     pub fallback_reason: Option<String>,
+    /// Size of the dense cluster block of the block-diagonal kernel.
+    pub cluster_size: Option<usize>,
     /// Number of states n.
     pub n_states: usize,
     /// Wall time of the preparation, s.
@@ -172,6 +180,8 @@ enum Block {
 #[derive(Debug, Clone)]
 struct BlockModel {
     blocks: Vec<Block>,
+    /// Small dense diagonal blocks `(at, A_k)`, solved by a complex LU per frequency.
+    dense: Vec<(usize, Mat<f64>)>,
     l: Mat<f64>,
     r: Mat<f64>,
 }
@@ -443,6 +453,221 @@ fn real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Vec<f64>, Mat<f64>), SsEr
     Ok((re, im, u))
 }
 
+/// Real eigendecomposition with right and left eigenvector matrices (both packed `[v_r, v_i]`).
+fn real_eigen_lr(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Vec<f64>, Mat<f64>, Mat<f64>), SsError> {
+    let n = a.nrows();
+    let mut ur = Mat::<f64>::zeros(n, n);
+    let mut ul = Mat::<f64>::zeros(n, n);
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    if n > 0 {
+        let par = Par::Seq;
+        let scratch = faer::linalg::evd::evd_scratch::<f64>(
+            n,
+            faer::linalg::evd::ComputeEigenvectors::Yes,
+            faer::linalg::evd::ComputeEigenvectors::Yes,
+            par,
+            Default::default(),
+        );
+        let mut mem = MemBuffer::new(scratch);
+        faer::linalg::evd::evd_real(
+            a,
+            s_re.as_mut(),
+            s_im.as_mut(),
+            Some(ul.as_mut()),
+            Some(ur.as_mut()),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|_| SsError::EigenFailed { n })?;
+    }
+    let re = (0..n).map(|i| s_re[i]).collect();
+    let im = (0..n).map(|i| s_im[i]).collect();
+    Ok((re, im, ur, ul))
+}
+
+/// Individual eigenvalue (or eigenvalue-pair) condition above which an eigenvalue joins the
+/// dense cluster block of the block-diagonal kernel.
+/// A defective double eigenvalue computed in floating point has a condition near
+/// `1/√(ε‖A‖)` (10⁵–10⁸); healthy modes of structural plants, even in physical coordinates, stay
+/// near 1–10³.
+const EIGENVALUE_CONDITION_LIMIT: f64 = 1e4;
+
+/// Largest cluster the block-diagonal kernel keeps as one dense block.
+const MAX_CLUSTER: usize = 64;
+
+fn frob(a: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            s += a[(i, j)] * a[(i, j)];
+        }
+    }
+    s.sqrt()
+}
+
+/// Inverse of a 1×1 or 2×2 real matrix, `None` when singular to working precision.
+fn small_inverse(d: MatRef<'_, f64>) -> Option<Mat<f64>> {
+    match d.nrows() {
+        1 => (d[(0, 0)] != 0.0).then(|| Mat::from_fn(1, 1, |_, _| 1.0 / d[(0, 0)])),
+        _ => {
+            let det = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)];
+            let scale = frob(d).powi(2);
+            if det.abs() <= 1e-300 || det.abs() <= f64::EPSILON * scale * 1e-3 {
+                return None;
+            }
+            Some(faer::mat![
+                [d[(1, 1)] / det, -d[(0, 1)] / det],
+                [-d[(1, 0)] / det, d[(0, 0)] / det]
+            ])
+        }
+    }
+}
+
+/// The block-diagonal kernel: eigenvectors for the well-conditioned eigenvalues, one orthonormal
+/// basis `S` of the invariant subspace of the ill-conditioned ones (the oblique projection of a
+/// fixed pseudo-random block along the good eigenvectors, using the left eigenvectors), and the
+/// similarity `T = [V_good, S]`:
+///
+/// `T⁻¹ A T = blkdiag(Λ_good, A_S)`, `A_S = (T⁻¹ A S)_{bottom}`.
+///
+/// Returns `None` (and the reason) when the cluster is empty or too large, when `T` is poorly
+/// conditioned, or when the decoupling residual `(T⁻¹ A S)_{top}` is not negligible.
+fn block_diagonal(
+    sys: &StateSpace,
+    opts: &FrfOptions,
+) -> Result<Result<(BlockModel, f64, usize), String>, SsError> {
+    let a = sys.a().as_ref();
+    let n = a.nrows();
+    let (re, im, ur, ul) = real_eigen_lr(a)?;
+    // Walk the eigenvalue blocks, classify each by its condition number.
+    let mut good: Vec<(usize, usize)> = Vec::new();
+    let mut bad: Vec<(usize, usize)> = Vec::new();
+    let mut dinv: Vec<Mat<f64>> = Vec::new();
+    let mut j = 0;
+    while j < n {
+        let sz = if im[j] != 0.0 && j + 1 < n { 2 } else { 1 };
+        let vb = ur.as_ref().subcols(j, sz);
+        let yb = ul.as_ref().subcols(j, sz);
+        let mut d = Mat::<f64>::zeros(sz, sz);
+        matmul(
+            d.as_mut(),
+            Accum::Replace,
+            yb.transpose(),
+            vb,
+            1.0,
+            Par::Seq,
+        );
+        let cond = small_inverse(d.as_ref())
+            .map(|di| {
+                let k = frob(vb) * frob(yb) * frob(di.as_ref()) / sz as f64;
+                (k, di)
+            })
+            .filter(|(k, _)| k.is_finite() && *k <= EIGENVALUE_CONDITION_LIMIT);
+        match cond {
+            Some((_, di)) => {
+                good.push((j, sz));
+                dinv.push(di);
+            }
+            None => bad.push((j, sz)),
+        }
+        j += sz;
+    }
+    let k: usize = bad.iter().map(|b| b.1).sum();
+    if k == 0 {
+        return Ok(Err(
+            "no individually ill-conditioned eigenvalue to cluster".into()
+        ));
+    }
+    if k > MAX_CLUSTER.max(n / 8) {
+        return Ok(Err(format!(
+            "{k} ill-conditioned eigenvalues: too many for one dense block"
+        )));
+    }
+    let ng = n - k;
+    // Oblique projector P = I − Σ V_b D_b⁻¹ Y_bᵀ onto the cluster's invariant subspace.
+    let project = |z: &mut Mat<f64>| {
+        for ((at, sz), di) in good.iter().zip(&dinv) {
+            let vb = ur.as_ref().subcols(*at, *sz);
+            let yb = ul.as_ref().subcols(*at, *sz);
+            let mut t = Mat::<f64>::zeros(*sz, z.ncols());
+            matmul(
+                t.as_mut(),
+                Accum::Replace,
+                yb.transpose(),
+                z.as_ref(),
+                1.0,
+                Par::Seq,
+            );
+            let t2 = mat_mul(di.as_ref(), t.as_ref());
+            matmul(z.as_mut(), Accum::Add, vb, t2.as_ref(), -1.0, Par::Seq);
+        }
+    };
+    let mut rng = crate::synth::SplitMix64::new(0x5EED_B10C);
+    let mut z = Mat::<f64>::from_fn(n, k, |_, _| rng.normal());
+    project(&mut z);
+    let z = z.qr().compute_thin_Q();
+    let mut z = z;
+    project(&mut z);
+    let s_basis = z.qr().compute_thin_Q();
+    // T = [V_good, S].
+    let mut t = Mat::<f64>::zeros(n, n);
+    let mut blocks = Vec::with_capacity(good.len());
+    let mut col = 0;
+    for &(at, sz) in &good {
+        t.as_mut()
+            .subcols_mut(col, sz)
+            .copy_from(ur.as_ref().subcols(at, sz));
+        if sz == 2 {
+            let (sr, b) = (re[at], im[at]);
+            blocks.push(Block::Two {
+                at: col,
+                a: sr,
+                b,
+                c: -b,
+                d: sr,
+                l1: c64::new(sr, b),
+                l2: c64::new(sr, -b),
+            });
+        } else {
+            blocks.push(Block::One { at: col, a: re[at] });
+        }
+        col += sz;
+    }
+    t.as_mut().subcols_mut(ng, k).copy_from(s_basis.as_ref());
+    let lu = t.partial_piv_lu();
+    let kappa = norm1(t.as_ref()) * inv_norm1_estimate(&lu, n);
+    if !kappa.is_finite() || kappa > opts.max_eigvec_condition {
+        return Ok(Err(format!(
+            "block-diagonal basis condition {kappa:.3e} exceeds {:.1e}",
+            opts.max_eigvec_condition
+        )));
+    }
+    let mut x = mat_mul(a, s_basis.as_ref());
+    lu.solve_in_place(x.as_mut());
+    let top = frob(x.as_ref().subrows(0, ng));
+    if top > 1e-9 * frob(a) {
+        return Ok(Err(format!(
+            "the cluster does not decouple (residual {top:.3e})"
+        )));
+    }
+    let a_s = x.as_ref().subrows(ng, k).to_owned();
+    let mut r = sys.b().clone();
+    lu.solve_in_place(r.as_mut());
+    let l = mat_mul(sys.c().as_ref(), t.as_ref());
+    Ok(Ok((
+        BlockModel {
+            blocks,
+            dense: vec![(ng, a_s)],
+            l,
+            r,
+        },
+        kappa,
+        k,
+    )))
+}
+
 /// Eigenvalues only.
 pub(crate) fn real_eigen_values(a: MatRef<'_, f64>) -> Result<Vec<c64>, SsError> {
     let n = a.nrows();
@@ -547,6 +772,7 @@ impl FrequencyResponse {
             path: FrfPath::DenseLu,
             eigvec_condition: None,
             fallback_reason: None,
+            cluster_size: None,
             n_states: n,
             seconds: 0.0,
         };
@@ -578,6 +804,7 @@ impl FrequencyResponse {
                     poles,
                     kernel: Kernel::Block(BlockModel {
                         blocks,
+                        dense: Vec::new(),
                         l: sys.c().clone(),
                         r: sys.b().clone(),
                     }),
@@ -596,6 +823,7 @@ impl FrequencyResponse {
         let poles = make_poles(eig);
 
         let want_eigen = matches!(forced, None | Some(FrfPath::Eigen));
+        let want_eigen = want_eigen && forced != Some(FrfPath::BlockDiagonal);
         if want_eigen {
             let lu = u.partial_piv_lu();
             let kappa = norm1(u.as_ref()) * inv_norm1_estimate(&lu, n);
@@ -637,7 +865,12 @@ impl FrequencyResponse {
                     m,
                     d: sys.d().clone(),
                     poles,
-                    kernel: Kernel::Block(BlockModel { blocks, l, r }),
+                    kernel: Kernel::Block(BlockModel {
+                        blocks,
+                        dense: Vec::new(),
+                        l,
+                        r,
+                    }),
                     report,
                 });
             }
@@ -645,6 +878,36 @@ impl FrequencyResponse {
                 "eigenvector basis condition {kappa:.3e} exceeds {:.1e}",
                 opts.max_eigvec_condition
             ));
+        }
+
+        if matches!(forced, None | Some(FrfPath::BlockDiagonal)) {
+            match block_diagonal(sys, opts)? {
+                Ok((bm, kappa, k)) => {
+                    report.path = FrfPath::BlockDiagonal;
+                    report.eigvec_condition = Some(kappa);
+                    report.cluster_size = Some(k);
+                    report.seconds = start.elapsed().as_secs_f64();
+                    return Ok(FrequencyResponse {
+                        n,
+                        p,
+                        m,
+                        d: sys.d().clone(),
+                        poles,
+                        kernel: Kernel::Block(bm),
+                        report,
+                    });
+                }
+                Err(why) => {
+                    if forced == Some(FrfPath::BlockDiagonal) {
+                        return Err(SsError::Incompatible {
+                            reason: format!("the block-diagonal kernel does not apply: {why}"),
+                        });
+                    }
+                    let prev = report.fallback_reason.take().unwrap_or_default();
+                    report.fallback_reason =
+                        Some(format!("{prev}; block-diagonal form refused: {why}"));
+                }
+            }
         }
 
         if forced == Some(FrfPath::DenseLu) {
@@ -875,6 +1138,7 @@ impl FrequencyResponse {
         let kernel = match &self.kernel {
             Kernel::Block(bm) => Kernel::Block(BlockModel {
                 blocks: bm.blocks.clone(),
+                dense: bm.dense.clone(),
                 l: rows(&bm.l),
                 r: cols(&bm.r),
             }),
@@ -953,6 +1217,15 @@ impl BlockModel {
                 }
             }
         }
+        for (at, a_s) in &self.dense {
+            let y = self.dense_solve(s, *at, a_s);
+            for i in 0..a_s.nrows() {
+                for j in 0..m {
+                    sc.yr[(at + i, j)] = y[(i, j)].re;
+                    sc.yi[(at + i, j)] = y[(i, j)].im;
+                }
+            }
+        }
         matmul(
             sc.gr.as_mut(),
             Accum::Replace,
@@ -974,6 +1247,19 @@ impl BlockModel {
                 out[(i, j)] = c64::new(sc.gr[(i, j)] + d[(i, j)], sc.gi[(i, j)]);
             }
         }
+    }
+
+    /// `(sI − A_S)⁻¹ R_S` for the dense block at row `at` (complex LU of size k).
+    fn dense_solve(&self, s: c64, at: usize, a_s: &Mat<f64>) -> Mat<c64> {
+        let k = a_s.nrows();
+        let m = self.r.ncols();
+        let lhs = Mat::<c64>::from_fn(k, k, |i, j| {
+            let v = c64::new(-a_s[(i, j)], 0.0);
+            if i == j { v + s } else { v }
+        });
+        let mut y = Mat::<c64>::from_fn(k, m, |i, j| c64::new(self.r[(at + i, j)], 0.0));
+        lhs.partial_piv_lu().solve_in_place(y.as_mut());
+        y
     }
 
     /// Real residues, one row per term (`T` rows × `p·m` columns, output-major):
@@ -1074,6 +1360,22 @@ impl BlockModel {
                 for j in 0..m {
                     let c = i * m + j;
                     out[(k * p + i) * m + j] = c64::new(gr[(k, c)] + d[(i, j)], gi[(k, c)]);
+                }
+            }
+        }
+        // Dense cluster blocks: L_S (sI − A_S)⁻¹ R_S, added frequency by frequency.
+        for (at, a_s) in &self.dense {
+            let ks = a_s.nrows();
+            for (kf, &om) in omegas.iter().enumerate() {
+                let y = self.dense_solve(c64::new(0.0, om), *at, a_s);
+                for i in 0..p {
+                    for j in 0..m {
+                        let mut acc = c64::new(0.0, 0.0);
+                        for l in 0..ks {
+                            acc += y[(l, j)] * self.l[(i, at + l)];
+                        }
+                        out[(kf * p + i) * m + j] += acc;
+                    }
                 }
             }
         }

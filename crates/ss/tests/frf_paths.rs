@@ -107,16 +107,58 @@ fn kernels_agree_with_dense_reference_on_structural_plants() {
 
 #[test]
 fn rigid_body_plant_leaves_the_eigen_path_and_stays_accurate() {
-    // Free-free chain: a double eigenvalue at 0 (Jordan block).
+    // Free-free chain: a double eigenvalue at 0 (Jordan block), κ(V) ≈ 10¹¹.
     let sys = free_chain(12, 3.0, 4.0e4, 1e-4).unwrap();
     let w = log_grid(0.2, 80.0, 300);
     let (reference, _) = sweep(&sys, Some(FrfPath::DenseLu), &w);
     let (g, frf) = sweep(&sys, None, &w);
-    assert_eq!(frf.path(), FrfPath::Hessenberg, "{:?}", frf.report());
-    assert!(frf.report().eigvec_condition.unwrap() > 1e5);
+    assert_eq!(frf.path(), FrfPath::BlockDiagonal, "{:?}", frf.report());
+    assert_eq!(frf.report().cluster_size, Some(2));
+    assert!(
+        frf.report()
+            .fallback_reason
+            .as_deref()
+            .unwrap()
+            .contains("exceeds")
+    );
     let e = peak_relative_error(&g, &reference);
-    assert!(e < 1e-10, "auto path error {e:e}");
+    assert!(e < 1e-10, "block-diagonal error {e:e}");
+    let (g, _) = sweep(&sys, Some(FrfPath::Hessenberg), &w);
+    let e = peak_relative_error(&g, &reference);
+    assert!(e < 1e-10, "hessenberg error {e:e}");
     assert_eq!(frf.poles().iter().filter(|p| p.rigid_body).count(), 2);
+}
+
+#[test]
+fn defective_plant_with_a_jordan_block_away_from_zero() {
+    // A 3x3 Jordan block at −2 and a few well-separated modes, hidden by a dense similarity.
+    let modal = structural(&spec(10, false, 11)).unwrap();
+    let n = 13;
+    let mut a = faer::Mat::<f64>::zeros(n, n);
+    for i in 0..10 {
+        for j in 0..10 {
+            a[(i, j)] = modal.a()[(i, j)];
+        }
+    }
+    for i in 10..13 {
+        a[(i, i)] = -2.0;
+        if i < 12 {
+            a[(i, i + 1)] = 1.0;
+        }
+    }
+    let mut rng = rotorvib_ss::synth::SplitMix64::new(5);
+    let t = faer::Mat::<f64>::from_fn(n, n, |i, j| f64::from(i == j) * 2.0 + 0.3 * rng.normal());
+    let tinv = faer::linalg::solvers::DenseSolveCore::inverse(&t.partial_piv_lu());
+    let a = &t * &a * &tinv;
+    let b = faer::Mat::<f64>::from_fn(n, 2, |_, _| rng.normal());
+    let c = faer::Mat::<f64>::from_fn(3, n, |_, _| rng.normal());
+    let sys = StateSpace::unnamed(a, b, c, faer::Mat::zeros(3, 2)).unwrap();
+    let w = log_grid(0.05, 150.0, 300);
+    let (reference, _) = sweep(&sys, Some(FrfPath::DenseLu), &w);
+    let (g, frf) = sweep(&sys, None, &w);
+    assert_ne!(frf.path(), FrfPath::Eigen, "{:?}", frf.report());
+    let e = peak_relative_error(&g, &reference);
+    assert!(e < 1e-9, "{:?} error {e:e}", frf.path());
 }
 
 #[test]
