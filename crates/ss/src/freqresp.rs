@@ -421,7 +421,13 @@ fn norm1(a: MatRef<'_, f64>) -> f64 {
 }
 
 /// Real eigendecomposition of `a` with the real eigenvector matrix (packed `[v_r, v_i]`).
-fn real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Vec<f64>, Mat<f64>), SsError> {
+/// Real and imaginary parts of the eigenvalues and the packed real eigenvector matrix.
+type RealEigen = (Vec<f64>, Vec<f64>, Mat<f64>);
+
+/// [`RealEigen`] with the left eigenvector matrix as well.
+type RealEigenLr = (Vec<f64>, Vec<f64>, Mat<f64>, Mat<f64>);
+
+fn real_eigen(a: MatRef<'_, f64>) -> Result<RealEigen, SsError> {
     let n = a.nrows();
     let mut u = Mat::<f64>::zeros(n, n);
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
@@ -454,7 +460,7 @@ fn real_eigen(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Vec<f64>, Mat<f64>), SsEr
 }
 
 /// Real eigendecomposition with right and left eigenvector matrices (both packed `[v_r, v_i]`).
-fn real_eigen_lr(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Vec<f64>, Mat<f64>, Mat<f64>), SsError> {
+fn real_eigen_lr(a: MatRef<'_, f64>) -> Result<RealEigenLr, SsError> {
     let n = a.nrows();
     let mut ur = Mat::<f64>::zeros(n, n);
     let mut ul = Mat::<f64>::zeros(n, n);

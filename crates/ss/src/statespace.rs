@@ -70,6 +70,9 @@ pub(crate) fn check_finite(name: &'static str, m: &Mat<f64>) -> Result<(), SsErr
     Ok(())
 }
 
+/// `(A, B, C, D, inputs, outputs)`, as returned by [`StateSpace::into_parts`].
+pub type Parts = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Vec<Channel>, Vec<Channel>);
+
 impl StateSpace {
     /// Builds and validates a plant.
     ///
@@ -295,16 +298,7 @@ impl StateSpace {
     }
 
     /// Consumes the plant and returns `(A, B, C, D, inputs, outputs)`.
-    pub fn into_parts(
-        self,
-    ) -> (
-        Mat<f64>,
-        Mat<f64>,
-        Mat<f64>,
-        Mat<f64>,
-        Vec<Channel>,
-        Vec<Channel>,
-    ) {
+    pub fn into_parts(self) -> Parts {
         (self.a, self.b, self.c, self.d, self.inputs, self.outputs)
     }
 }

@@ -98,7 +98,7 @@ fn random_orthogonal(n: usize, rng: &mut SplitMix64) -> Mat<f64> {
 /// [`SsError::Dimension`] if `n_states` is odd.
 pub fn structural(spec: &StructuralSpec) -> Result<StateSpace, SsError> {
     let n = spec.n_states;
-    if n % 2 != 0 {
+    if !n.is_multiple_of(2) {
         return Err(SsError::Dimension {
             name: "A",
             rows: n,
