@@ -1,0 +1,594 @@
+//! A structural component: symmetric K and M on generalized coordinates, the map from them to
+//! every physical DOF, the node geometry, and the checks.
+
+use crate::linalg::{self, Chol, rigid_row};
+use crate::{CmsError, Dof, Node};
+use faer::{Mat, MatRef};
+use std::collections::{BTreeMap, HashMap};
+use std::fmt;
+
+/// A generalized coordinate of a component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Coord {
+    /// A physical DOF (m or rad): every DOF of a full model, the boundary DOFs of a
+    /// Craig–Bampton model.
+    Physical(Dof),
+    /// Amplitude of fixed-interface mode `i` (0-based), unit modal mass, kg^½·m.
+    Modal(usize),
+    /// Amplitude of residual (static correction) vector `i` (0-based), unit modal mass.
+    Residual(usize),
+}
+
+impl fmt::Display for Coord {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Coord::Physical(d) => write!(f, "dof {d}"),
+            Coord::Modal(i) => write!(f, "mode {}", i + 1),
+            Coord::Residual(i) => write!(f, "residual vector {}", i + 1),
+        }
+    }
+}
+
+/// What became of a physical DOF when the component was prepared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DofStatus {
+    /// Kept: a coordinate (or recovered from the coordinates after a reduction).
+    Kept,
+    /// Fixed to zero by a single-point constraint.
+    Fixed,
+    /// Eliminated by a rigid link (recovered exactly from its independent DOFs).
+    Dependent,
+    /// Removed because it had neither stiffness nor mass (NASTRAN's AUTOSPC): its motion is
+    /// undefined, and a channel on it is an error.
+    Removed,
+}
+
+/// What preparing a component found and did (returned as data, shown to the user).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrepReport {
+    /// DOFs removed for having neither stiffness nor mass.
+    pub removed: Vec<Dof>,
+    /// DOFs kept that carry stiffness but no mass (condensed statically in every eigenproblem).
+    pub massless: Vec<Dof>,
+    /// DOFs fixed by single-point constraints.
+    pub fixed: Vec<Dof>,
+    /// DOFs eliminated by rigid links.
+    pub dependent: Vec<Dof>,
+    /// max |K − Kᵀ| / max |K| of the matrices given (they are symmetrized).
+    pub k_asymmetry: f64,
+    /// max |M − Mᵀ| / max |M|.
+    pub m_asymmetry: f64,
+}
+
+/// Rigid-body mass properties from `Rᵀ M R`, R the six rigid-body motions about the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// `Rᵀ M R` about the global origin, rows/columns tx, ty, tz, rx, ry, rz (kg, kg·m, kg·m²).
+    pub rigid_mass: [[f64; 6]; 6],
+    /// Mass, kg (mean of the three translational diagonal entries).
+    pub mass_kg: f64,
+    /// Centre of gravity, m.
+    pub cg_m: [f64; 3],
+    /// Inertia tensor about the centre of gravity, global axes, kg·m².
+    pub inertia_cg_kg_m2: [[f64; 3]; 3],
+}
+
+impl MassProperties {
+    /// Mass properties from a 6×6 rigid-body mass matrix about the origin:
+    /// `[[m I, −m[c]×], [m[c]×, I_o]]`, so `c_x = B₁₂/m`, `c_y = −B₀₂/m`, `c_z = B₀₁/m` for
+    /// `B` the translation–rotation block, and `I_cg = I_o − m(|c|²I − c cᵀ)`.
+    pub fn from_rigid_mass(rm: [[f64; 6]; 6]) -> MassProperties {
+        let m = (rm[0][0] + rm[1][1] + rm[2][2]) / 3.0;
+        let c = if m > 0.0 {
+            // Average the two entries that carry each coordinate.
+            [
+                0.5 * (rm[1][5] - rm[2][4]) / m,
+                0.5 * (rm[2][3] - rm[0][5]) / m,
+                0.5 * (rm[0][4] - rm[1][3]) / m,
+            ]
+        } else {
+            [0.0; 3]
+        };
+        let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        let mut inertia = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                let par = m * (if i == j { c2 } else { 0.0 } - c[i] * c[j]);
+                inertia[i][j] = rm[3 + i][3 + j] - par;
+            }
+        }
+        MassProperties {
+            rigid_mass: rm,
+            mass_kg: m,
+            cg_m: c,
+            inertia_cg_kg_m2: inertia,
+        }
+    }
+}
+
+/// Checks of a component, returned as data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComponentCheck {
+    /// max |K − Kᵀ| / max |K| of the matrices as stored.
+    pub k_asymmetry: f64,
+    /// max |M − Mᵀ| / max |M|.
+    pub m_asymmetry: f64,
+    /// M is positive definite on the coordinates with mass (zero diagonal elsewhere).
+    pub mass_definite_on_kept: bool,
+    /// M is positive semidefinite (by Cholesky on the massive coordinates or, failing that,
+    /// its eigenvalues ≥ −1e-10·max).
+    pub mass_psd: bool,
+    /// Massless directions of M that are not single coordinates (a point mass on an offset
+    /// link leaves its node one massless rotation); condensed statically like massless DOFs.
+    pub massless_directions: usize,
+    /// Coordinates without mass (condensed statically before eigenproblems).
+    pub massless: Vec<Coord>,
+    /// `max_j ‖K r_j‖_∞ / (max|K| · ‖r_j‖_∞)` over the six rigid-body motions: rounding level
+    /// (≈1e-15·n) for a free component, order one for a grounded one. `None` without geometry.
+    pub rigid_body_residual: Option<f64>,
+    /// Mass, centre of gravity and inertia; `None` without geometry.
+    pub mass: Option<MassProperties>,
+}
+
+/// A structural component: `M q̈ + K q = f` on generalized coordinates q (undamped; damping is
+/// modal, added at the export), and the recovery `u = T q` of every physical DOF.
+///
+/// Build it from finite elements ([`crate::Model::build`]), from matrices
+/// ([`Component::from_matrices`]), or reduce one ([`crate::craig_bampton`]).
+#[derive(Debug, Clone)]
+pub struct Component {
+    pub(crate) name: String,
+    pub(crate) k: Mat<f64>,
+    pub(crate) m: Mat<f64>,
+    pub(crate) coords: Vec<Coord>,
+    pub(crate) nodes: BTreeMap<u64, [f64; 3]>,
+    /// Physical DOFs that can be recovered.
+    pub(crate) phys: Vec<Dof>,
+    pub(crate) phys_index: HashMap<Dof, usize>,
+    /// Sparse rows over the base coordinates.
+    pub(crate) rows: Vec<Vec<(usize, f64)>>,
+    pub(crate) status: Vec<DofStatus>,
+    /// Base coordinates → coordinates (`None` = identity).
+    pub(crate) basis: Option<Mat<f64>>,
+    pub(crate) report: PrepReport,
+}
+
+pub(crate) fn asymmetry(a: MatRef<'_, f64>) -> (f64, usize, usize) {
+    let amax = linalg::max_abs(a);
+    let mut worst = (0.0, 0, 0);
+    if amax == 0.0 {
+        return worst;
+    }
+    for j in 0..a.ncols() {
+        for i in (j + 1)..a.nrows() {
+            let d = (a[(i, j)] - a[(j, i)]).abs() / amax;
+            if d > worst.0 {
+                worst = (d, i, j);
+            }
+        }
+    }
+    worst
+}
+
+/// Relative asymmetry above which given matrices are rejected rather than symmetrized.
+pub(crate) const ASYMMETRY_TOL: f64 = 1e-6;
+
+/// A DOF with `K_jj ≤ AUTOSPC_TOL·max K_kk` and `M_jj ≤ MASSLESS_TOL·max M_kk` has neither
+/// stiffness nor mass.
+pub(crate) const AUTOSPC_TOL: f64 = 1e-12;
+
+impl Component {
+    /// A component from assembled matrices, as NASTRAN users have them: K and M (n×n, N/m and kg
+    /// in SI, mixed units for rotational DOFs), the DOF of each row (`grid`, component 1–6), and
+    /// the node coordinates (empty if unknown: the rigid-body and mass checks are then `None`).
+    ///
+    /// The matrices are checked (shape, finiteness, symmetry to 1e-6 relative; the small
+    /// asymmetry of printed files is removed by `(A + Aᵀ)/2` and reported); DOFs with neither
+    /// stiffness nor mass are removed and reported ([`PrepReport`]).
+    ///
+    /// # Errors
+    /// [`CmsError::Dimension`], [`CmsError::NonFinite`], [`CmsError::Asymmetric`],
+    /// [`CmsError::DofMap`] (wrong length, component outside 1–6, a repeated DOF),
+    /// [`CmsError::DuplicateNode`].
+    ///
+    /// ```
+    /// use faer::mat;
+    /// use rotorvib_cms::{Component, Dof};
+    /// // pyyeti's three-mass chain on the x translations of grids 1..3, masses 1, 2, 3 kg.
+    /// let k = mat![[1000.0, -1000.0, 0.0], [-1000.0, 2000.0, -1000.0], [0.0, -1000.0, 1000.0]];
+    /// let m = mat![[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]];
+    /// let dofs = vec![Dof::new(1, 1), Dof::new(2, 1), Dof::new(3, 1)];
+    /// let c = Component::from_matrices("chain", k, m, dofs, &[]).unwrap();
+    /// assert_eq!(c.n_coords(), 3);
+    /// ```
+    pub fn from_matrices(
+        name: &str,
+        k: Mat<f64>,
+        m: Mat<f64>,
+        dofs: Vec<Dof>,
+        nodes: &[Node],
+    ) -> Result<Component, CmsError> {
+        let n = k.nrows();
+        if k.ncols() != n {
+            return Err(CmsError::Dimension {
+                name: "K",
+                rows: k.nrows(),
+                cols: k.ncols(),
+                expected: "square".into(),
+            });
+        }
+        if m.nrows() != n || m.ncols() != n {
+            return Err(CmsError::Dimension {
+                name: "M",
+                rows: m.nrows(),
+                cols: m.ncols(),
+                expected: format!("{n}x{n} (the size of K)"),
+            });
+        }
+        if dofs.len() != n {
+            return Err(CmsError::DofMap {
+                reason: format!("{} entries for a {n}x{n} matrix", dofs.len()),
+            });
+        }
+        let mut seen = HashMap::new();
+        for (i, d) in dofs.iter().enumerate() {
+            if !(1..=6).contains(&d.component) {
+                return Err(CmsError::DofMap {
+                    reason: format!(
+                        "row {}: component {} of grid {} is outside 1-6",
+                        i + 1,
+                        d.component,
+                        d.grid
+                    ),
+                });
+            }
+            if let Some(prev) = seen.insert(*d, i) {
+                return Err(CmsError::DofMap {
+                    reason: format!("dof {d} appears on rows {} and {}", prev + 1, i + 1),
+                });
+            }
+        }
+        let mut geo = BTreeMap::new();
+        for nd in nodes {
+            if geo.insert(nd.id, nd.xyz_m).is_some() {
+                return Err(CmsError::DuplicateNode { id: nd.id });
+            }
+        }
+        let rows: Vec<Vec<(usize, f64)>> = (0..n).map(|i| vec![(i, 1.0)]).collect();
+        let status = vec![DofStatus::Kept; n];
+        Component::prepare(
+            name,
+            k,
+            m,
+            dofs.clone(),
+            dofs,
+            rows,
+            status,
+            geo,
+            Vec::new(),
+            Vec::new(),
+        )
+    }
+
+    /// Shared tail of every builder: checks, symmetrizes, removes DOFs with neither stiffness
+    /// nor mass. `coords_dofs[j]` labels column j of k; `rows[p]` expresses physical DOF
+    /// `phys[p]` in terms of the columns of k.
+    pub(crate) fn prepare(
+        name: &str,
+        mut k: Mat<f64>,
+        mut m: Mat<f64>,
+        coords_dofs: Vec<Dof>,
+        phys: Vec<Dof>,
+        rows: Vec<Vec<(usize, f64)>>,
+        mut status: Vec<DofStatus>,
+        nodes: BTreeMap<u64, [f64; 3]>,
+        fixed: Vec<Dof>,
+        dependent: Vec<Dof>,
+    ) -> Result<Component, CmsError> {
+        for (nm, a) in [("K", &k), ("M", &m)] {
+            for j in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    if !a[(i, j)].is_finite() {
+                        return Err(CmsError::NonFinite {
+                            name: nm,
+                            row: i + 1,
+                            col: j + 1,
+                        });
+                    }
+                }
+            }
+        }
+        let (ka, ki, kj) = asymmetry(k.as_ref());
+        if ka > ASYMMETRY_TOL {
+            return Err(CmsError::Asymmetric {
+                name: "K",
+                row: ki + 1,
+                col: kj + 1,
+                rel_diff: ka,
+            });
+        }
+        let (ma, mi, mj) = asymmetry(m.as_ref());
+        if ma > ASYMMETRY_TOL {
+            return Err(CmsError::Asymmetric {
+                name: "M",
+                row: mi + 1,
+                col: mj + 1,
+                rel_diff: ma,
+            });
+        }
+        linalg::symmetrize(&mut k);
+        linalg::symmetrize(&mut m);
+        let n = k.nrows();
+        let kmax = (0..n).map(|j| k[(j, j)].abs()).fold(0.0, f64::max);
+        let mmax = (0..n).map(|j| m[(j, j)].abs()).fold(0.0, f64::max);
+        let no_k = |j: usize| k[(j, j)].abs() <= AUTOSPC_TOL * kmax;
+        let no_m = |j: usize| m[(j, j)].abs() <= linalg::MASSLESS_TOL * mmax;
+        let keep: Vec<usize> = (0..n).filter(|&j| !(no_k(j) && no_m(j))).collect();
+        let removed_idx: Vec<usize> = (0..n).filter(|&j| no_k(j) && no_m(j)).collect();
+        let mut new_index = vec![usize::MAX; n];
+        for (r, &j) in keep.iter().enumerate() {
+            new_index[j] = r;
+        }
+        let removed: Vec<Dof> = removed_idx.iter().map(|&j| coords_dofs[j]).collect();
+        let kk = linalg::sub(k.as_ref(), &keep, &keep);
+        let mk = linalg::sub(m.as_ref(), &keep, &keep);
+        let coords_kept: Vec<Dof> = keep.iter().map(|&j| coords_dofs[j]).collect();
+        // A physical DOF whose expansion touches a removed coordinate has an undefined motion.
+        let mut new_rows = Vec::with_capacity(rows.len());
+        for (p, row) in rows.into_iter().enumerate() {
+            let mut nr = Vec::with_capacity(row.len());
+            for (j, c) in row {
+                if new_index[j] == usize::MAX {
+                    if c != 0.0 {
+                        status[p] = DofStatus::Removed;
+                    }
+                } else {
+                    nr.push((new_index[j], c));
+                }
+            }
+            if status[p] == DofStatus::Removed {
+                nr.clear();
+            }
+            new_rows.push(nr);
+        }
+        let phys_index = phys.iter().enumerate().map(|(i, d)| (*d, i)).collect();
+        let massless: Vec<Dof> = linalg::massless_indices(mk.as_ref())
+            .into_iter()
+            .map(|j| coords_kept[j])
+            .collect();
+        Ok(Component {
+            name: name.to_string(),
+            k: kk,
+            m: mk,
+            coords: coords_kept.into_iter().map(Coord::Physical).collect(),
+            nodes,
+            phys,
+            phys_index,
+            rows: new_rows,
+            status,
+            basis: None,
+            report: PrepReport {
+                removed,
+                massless,
+                fixed,
+                dependent,
+                k_asymmetry: ka,
+                m_asymmetry: ma,
+            },
+        })
+    }
+}
+
+impl Component {
+    /// The component's name (used in messages and channel names).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Stiffness on the coordinates (n×n).
+    pub fn k(&self) -> &Mat<f64> {
+        &self.k
+    }
+    /// Mass on the coordinates (n×n).
+    pub fn m(&self) -> &Mat<f64> {
+        &self.m
+    }
+    /// The generalized coordinates, in matrix order.
+    pub fn coords(&self) -> &[Coord] {
+        &self.coords
+    }
+    /// Number of coordinates.
+    pub fn n_coords(&self) -> usize {
+        self.coords.len()
+    }
+    /// What preparation found (removed, massless, fixed, dependent DOFs; asymmetry).
+    pub fn report(&self) -> &PrepReport {
+        &self.report
+    }
+    /// Position of node `grid`, m, if the geometry is known.
+    pub fn node_xyz(&self, grid: u64) -> Option<[f64; 3]> {
+        self.nodes.get(&grid).copied()
+    }
+    /// Every node with known coordinates.
+    pub fn nodes(&self) -> Vec<Node> {
+        self.nodes
+            .iter()
+            .map(|(&id, &xyz_m)| Node { id, xyz_m })
+            .collect()
+    }
+    /// The physical DOFs that can be recovered, with their status.
+    pub fn physical_dofs(&self) -> Vec<(Dof, DofStatus)> {
+        self.phys
+            .iter()
+            .zip(&self.status)
+            .map(|(d, s)| (*d, *s))
+            .collect()
+    }
+
+    /// Index of a physical coordinate.
+    pub fn coord_index(&self, dof: Dof) -> Option<usize> {
+        self.coords.iter().position(|c| *c == Coord::Physical(dof))
+    }
+
+    pub(crate) fn labels(&self) -> Vec<String> {
+        self.coords.iter().map(|c| c.to_string()).collect()
+    }
+
+    /// The recovery row `r` of a physical DOF: `u_dof = r · q` over the coordinates.
+    ///
+    /// # Errors
+    /// [`CmsError::UnknownDof`] if the DOF is not in the component or was removed
+    /// (neither stiffness nor mass).
+    pub fn recovery_row(&self, dof: Dof) -> Result<Vec<f64>, CmsError> {
+        let unknown = |reason: &str| CmsError::UnknownDof {
+            component: self.name.clone(),
+            dof,
+            reason: reason.into(),
+        };
+        let &p = self
+            .phys_index
+            .get(&dof)
+            .ok_or_else(|| unknown("not in the model"))?;
+        if self.status[p] == DofStatus::Removed {
+            return Err(unknown(
+                "removed: it has neither stiffness nor mass, so its motion is undefined",
+            ));
+        }
+        let n = self.coords.len();
+        let mut r = vec![0.0; n];
+        match &self.basis {
+            None => {
+                for &(j, c) in &self.rows[p] {
+                    r[j] += c;
+                }
+            }
+            Some(t) => {
+                for &(j, c) in &self.rows[p] {
+                    for q in 0..n {
+                        r[q] += c * t[(j, q)];
+                    }
+                }
+            }
+        }
+        Ok(r)
+    }
+
+    /// The six rigid-body motions on the coordinates (n×6; columns tx, ty, tz, rx, ry, rz
+    /// about `ref_m`): physical DOFs from the node geometry, modal and residual coordinates 0
+    /// (a Craig–Bampton model moves rigidly through its constraint modes alone).
+    /// `None` if a physical coordinate's node has no coordinates.
+    pub fn rigid_body_vectors(&self, ref_m: [f64; 3]) -> Option<Mat<f64>> {
+        let n = self.coords.len();
+        let mut r = Mat::zeros(n, 6);
+        for (i, c) in self.coords.iter().enumerate() {
+            if let Coord::Physical(d) = c {
+                let x = self.nodes.get(&d.grid)?;
+                let row = rigid_row(d.component, *x, ref_m);
+                for j in 0..6 {
+                    r[(i, j)] = row[j];
+                }
+            }
+        }
+        Some(r)
+    }
+
+    /// Mass, centre of gravity and inertia from `Rᵀ M R` (R about the origin); `None` without
+    /// geometry.
+    pub fn mass_properties(&self) -> Option<MassProperties> {
+        let r = self.rigid_body_vectors([0.0; 3])?;
+        Some(mass_properties_of(self.m.as_ref(), r.as_ref()))
+    }
+
+    /// Symmetry, definiteness of M on the massive coordinates, rigid-body invariance
+    /// (`K R = 0` for a free component), mass, centre of gravity and inertia.
+    ///
+    /// ```
+    /// use rotorvib_cms::{Beam, Model, Node};
+    /// let mut model = Model::default();
+    /// model.nodes = vec![Node::new(1, [0.0; 3]), Node::new(2, [1.0, 0.0, 0.0])];
+    /// model.beams.push(Beam::new(1, 1, 2, 70e9, 26e9, 2700.0, 1e-4, 1e-9, 1e-9, 2e-9, [0.0, 1.0, 0.0]));
+    /// let c = model.build("bar").unwrap();
+    /// let chk = c.check();
+    /// assert!(chk.rigid_body_residual.unwrap() < 1e-12);
+    /// assert!((chk.mass.unwrap().mass_kg - 0.27).abs() < 1e-12);
+    /// ```
+    pub fn check(&self) -> ComponentCheck {
+        let (ka, _, _) = asymmetry(self.k.as_ref());
+        let (ma, _, _) = asymmetry(self.m.as_ref());
+        let massless_idx = linalg::massless_indices(self.m.as_ref());
+        let mut is_massless = vec![false; self.coords.len()];
+        for &j in &massless_idx {
+            is_massless[j] = true;
+        }
+        let massive: Vec<usize> = (0..self.coords.len())
+            .filter(|&j| !is_massless[j])
+            .collect();
+        let mm = linalg::sub(self.m.as_ref(), &massive, &massive);
+        let mass_definite_on_kept = Chol::new(mm.as_ref()).is_ok();
+        let (mass_psd, massless_directions) = psd_info(mm.as_ref(), mass_definite_on_kept);
+        let r = self.rigid_body_vectors([0.0; 3]);
+        let rigid_body_residual = r
+            .as_ref()
+            .map(|r| rigid_residual(self.k.as_ref(), r.as_ref()));
+        let mass = r
+            .as_ref()
+            .map(|r| mass_properties_of(self.m.as_ref(), r.as_ref()));
+        ComponentCheck {
+            k_asymmetry: ka,
+            m_asymmetry: ma,
+            mass_definite_on_kept,
+            mass_psd,
+            massless_directions,
+            massless: massless_idx.iter().map(|&j| self.coords[j]).collect(),
+            rigid_body_residual,
+            mass,
+        }
+    }
+}
+
+/// `(positive semidefinite, number of zero eigenvalues)` of the massive block.
+pub(crate) fn psd_info(mm: MatRef<'_, f64>, definite: bool) -> (bool, usize) {
+    if definite {
+        return (true, 0);
+    }
+    match mm.self_adjoint_eigenvalues(faer::Side::Lower) {
+        Ok(ev) => {
+            let smax = ev.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let psd = ev.iter().all(|&v| v >= -1e-10 * smax);
+            let zero = ev
+                .iter()
+                .filter(|&&v| v.abs() <= linalg::MASSLESS_TOL * smax)
+                .count();
+            (psd, zero)
+        }
+        Err(_) => (false, 0),
+    }
+}
+
+/// `max_j ‖K r_j‖_∞ / (max|K| · ‖r_j‖_∞)`.
+pub(crate) fn rigid_residual(k: MatRef<'_, f64>, r: MatRef<'_, f64>) -> f64 {
+    let kr = k * r;
+    let kmax = linalg::max_abs(k);
+    let mut worst = 0.0f64;
+    for j in 0..r.ncols() {
+        let rn = (0..r.nrows()).map(|i| r[(i, j)].abs()).fold(0.0, f64::max);
+        if rn == 0.0 || kmax == 0.0 {
+            continue;
+        }
+        let v = (0..kr.nrows())
+            .map(|i| kr[(i, j)].abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(v / (kmax * rn));
+    }
+    worst
+}
+
+pub(crate) fn mass_properties_of(m: MatRef<'_, f64>, r: MatRef<'_, f64>) -> MassProperties {
+    let rm = r.transpose() * m * r;
+    let mut a = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..6 {
+            a[i][j] = 0.5 * (rm[(i, j)] + rm[(j, i)]);
+        }
+    }
+    MassProperties::from_rigid_mass(a)
+}
