@@ -54,11 +54,17 @@ fn read_csv(path: &Path) -> Vec<(f64, String, String, c64)> {
 }
 
 /// Accelerance of the example plant from its physical description (make_plant.py), computed
-/// without the state-space matrices: a = −ω² (K − ω²M + jωβK)⁻¹ e₁.
-fn accelerance(omega: f64) -> Vec<c64> {
-    let m = [900.0, 2500.0, 1200.0, 1800.0];
-    let springs = [(0, 1, 2.0e7), (1, 2, 3.0e7), (1, 3, 4.0e7), (2, 3, 1.5e7)];
-    let mut k = Mat::<f64>::zeros(4, 4);
+/// without the state-space matrices: column j of a = −ω² (K − ω²M + jωβK)⁻¹.
+fn accelerance(omega: f64) -> Mat<c64> {
+    let m = [900.0, 2500.0, 1200.0, 1800.0, 20.0];
+    let springs = [
+        (0, 1, 2.0e7),
+        (1, 2, 3.0e7),
+        (1, 3, 4.0e7),
+        (2, 3, 1.5e7),
+        (4, 2, 2.0e5),
+    ];
+    let mut k = Mat::<f64>::zeros(5, 5);
     for (i, j, kk) in springs {
         k[(i, i)] += kk;
         k[(j, j)] += kk;
@@ -66,17 +72,16 @@ fn accelerance(omega: f64) -> Vec<c64> {
         k[(j, i)] -= kk;
     }
     let beta = 3.2e-4;
-    let dyn_stiff = Mat::<c64>::from_fn(4, 4, |i, j| {
+    let dyn_stiff = Mat::<c64>::from_fn(5, 5, |i, j| {
         c64::new(
             k[(i, j)] - if i == j { omega * omega * m[i] } else { 0.0 },
             omega * beta * k[(i, j)],
         )
     });
-    let mut rhs = Mat::<c64>::zeros(4, 1);
-    rhs[(0, 0)] = c64::new(1.0, 0.0);
+    let rhs = Mat::<c64>::from_fn(5, 5, |i, j| c64::new(f64::from(i == j), 0.0));
     use faer::linalg::solvers::Solve;
     let x = dyn_stiff.partial_piv_lu().solve(&rhs);
-    (0..4).map(|i| x[(i, 0)] * (-omega * omega)).collect()
+    Mat::from_fn(5, 5, |i, j| x[(i, j)] * (-omega * omega))
 }
 
 #[test]
@@ -94,15 +99,24 @@ fn frf_of_the_example_plant_matches_its_physical_model() {
             "a free-free plant leaves the eigen path: {stdout}"
         );
         let rows = read_csv(&out);
-        assert_eq!(rows.len(), 200 * 4);
-        let names = ["gearbox.az", "roof.az", "cockpit.az", "cabin.az"];
+        assert_eq!(rows.len(), 200 * 25);
+        let outs = ["gearbox.az", "roof.az", "cockpit.az", "cabin.az", "seat.az"];
+        let ins = ["hub.fz", "roof.fz", "cockpit.fz", "cabin.fz", "seat.fz"];
+        // Errors relative to each output/input pair's peak over the band.
+        let exact: Vec<Mat<c64>> = rows.chunks(25).map(|c| accelerance(c[0].0)).collect();
+        let mut peak = [0.0f64; 25];
+        for e in &exact {
+            for k in 0..25 {
+                peak[k] = peak[k].max(e[(k / 5, k % 5)].norm());
+            }
+        }
         let mut worst = 0.0f64;
-        for chunk in rows.chunks(4) {
-            let exact = accelerance(chunk[0].0);
-            for (i, r) in chunk.iter().enumerate() {
-                assert_eq!(r.1, names[i]);
-                assert_eq!(r.2, "hub.fz");
-                worst = worst.max((r.3 - exact[i]).norm() / exact[i].norm());
+        for (chunk, e) in rows.chunks(25).zip(&exact) {
+            for (k, r) in chunk.iter().enumerate() {
+                let (i, j) = (k / 5, k % 5);
+                assert_eq!(r.1, outs[i]);
+                assert_eq!(r.2, ins[j]);
+                worst = worst.max((r.3 - e[(i, j)]).norm() / peak[k]);
             }
         }
         assert!(worst < 1e-9, "relative error {worst:e}");
@@ -143,7 +157,7 @@ fn omega_file_and_paths_agree() {
             }
         }
     }
-    assert_eq!(results[0].len(), 3 * 4);
+    assert_eq!(results[0].len(), 3 * 25);
 }
 
 fn expect_failure(args: &[String], needle: &str, out: &Path) {
@@ -191,7 +205,7 @@ fn bad_inputs_fail_with_one_clear_message_and_no_output() {
     args[6] = c_wrong.to_string_lossy().into_owned();
     expect_failure(
         &args,
-        "c_wrong.mtx: matrix C is 1x3, expected 8 columns",
+        "c_wrong.mtx: matrix C is 1x3, expected 10 columns",
         &out,
     );
     // The modal kernel cannot be forced on a dense A.

@@ -15,6 +15,26 @@ pub enum Location {
         /// Byte offset of the record's leading length marker.
         offset: u64,
     },
+    /// A byte offset in a binary file outside any record (a MAT-file's header).
+    Byte(u64),
+    /// A MAT-file's top-level data element (1-based) and the file offset of the offending bytes.
+    Element {
+        /// 1-based index of the top-level data element (variable) in the file.
+        index: usize,
+        /// The file offset of the offending bytes.
+        offset: u64,
+    },
+    /// A MAT-file's compressed top-level data element and the place inside its decompressed
+    /// data (the field sizes keep [`IoError`] small).
+    CompressedElement {
+        /// 1-based index of the top-level data element (variable) in the file (saturated at
+        /// `u32::MAX`).
+        index: u32,
+        /// The file offset of the element's tag.
+        offset: u64,
+        /// The offset of the offending bytes inside the element's decompressed data.
+        decompressed: u64,
+    },
 }
 
 impl fmt::Display for Location {
@@ -22,6 +42,18 @@ impl fmt::Display for Location {
         match self {
             Location::Line(line) => write!(f, "line {line}"),
             Location::Record { index, offset } => write!(f, "record {index} (byte {offset})"),
+            Location::Byte(offset) => write!(f, "byte {offset}"),
+            Location::Element { index, offset } => {
+                write!(f, "data element {index}, byte {offset}")
+            }
+            Location::CompressedElement {
+                index,
+                offset,
+                decompressed: inner,
+            } => write!(
+                f,
+                "data element {index} (compressed, tag at byte {offset}), byte {inner} of its decompressed data"
+            ),
         }
     }
 }
@@ -169,10 +201,29 @@ pub enum ParseErrorKind {
         /// The trailing marker.
         trailing: i64,
     },
-    /// A structural inconsistency of an OP4 column (string lengths, word counts...).
+    /// A structural inconsistency of an OP4 column (string lengths, word counts...) or of a
+    /// MAT-file data element.
     #[error("{reason}")]
     Inconsistent {
         /// What does not add up.
+        reason: String,
+    },
+    /// A MATLAB v7.3 MAT-file, which is an HDF5 file and not read by this crate.
+    #[error(
+        "this is a MATLAB v7.3 MAT-file (HDF5), which is not supported: save it with \
+         `save(file, '-v7')` in MATLAB or with `scipy.io.savemat` in Python"
+    )]
+    MatV73,
+    /// A MATLAB v4 MAT-file (no Level 5 header).
+    #[error(
+        "this is not a Level 5 MAT-file (its first 4 bytes hold a zero, as a MATLAB v4 file does): \
+         save it with `save(file, '-v7')` in MATLAB or with `scipy.io.savemat` in Python"
+    )]
+    MatV4,
+    /// A zlib stream (a MAT-file's miCOMPRESSED element) that does not decompress.
+    #[error("corrupt compressed data: {reason}")]
+    BadCompressed {
+        /// The decompressor's message.
         reason: String,
     },
 }
@@ -236,6 +287,16 @@ pub enum IoError {
         /// The limit, [`crate::DENSE_LIMIT`].
         limit: usize,
     },
+    /// [`crate::read_mat_matrix`] was asked for a variable that is not a numeric matrix.
+    #[error("{}: variable `{name}` is {kind}, not a numeric matrix", path.display())]
+    NotNumeric {
+        /// The file.
+        path: PathBuf,
+        /// The variable.
+        name: String,
+        /// What it is instead (`a char array`, `a struct with fields a, b`...).
+        kind: String,
+    },
     /// Data handed to a writer cannot be written as asked.
     #[error("cannot write {}: {reason}", path.display())]
     InvalidInput {
@@ -252,8 +313,13 @@ fn fmt_parse(
     matrix: Option<&str>,
     kind: &ParseErrorKind,
 ) -> String {
+    // A MAT-file holds variables rather than matrices.
+    let what = match location {
+        Location::Element { .. } | Location::CompressedElement { .. } => "variable",
+        _ => "matrix",
+    };
     match matrix {
-        Some(name) => format!("{}: {location}, matrix `{name}`: {kind}", path.display()),
+        Some(name) => format!("{}: {location}, {what} `{name}`: {kind}", path.display()),
         None => format!("{}: {location}: {kind}", path.display()),
     }
 }

@@ -14,6 +14,10 @@
 //! - **NASTRAN OUTPUT4** (`.op4`): [`read_op4`], [`read_op4_matrix`], [`read_op4_full`],
 //!   [`write_op4`], [`write_op4_sparse`]. ASCII and binary (either byte order), dense, sparse and
 //!   bigmat columns, types 1–4 (real/complex, single/double), several named matrices per file.
+//! - **MATLAB Level 5 MAT-files** (`.mat`, `-v6`/`-v7`, scipy `savemat`): [`read_mat`] (every
+//!   variable: dense [`Matrix`], sparse [`SparseMatrix`], or the kind of a non-numeric one),
+//!   [`read_mat_matrix`] (one variable, dense), [`write_mat`] (uncompressed, double). Compressed
+//!   and uncompressed elements, either byte order, all numeric classes, complex, logical, sparse.
 //! - **DOF maps** (`grid,component` CSV): [`read_dof_map`].
 //! - **UFF dataset 58** (function at nodal DOF) for complex FRFs: [`write_uff58`]; and CSV
 //!   tables: [`write_csv`].
@@ -27,20 +31,22 @@
 //! # Errors
 //!
 //! Every reader error names the file and the place: the 1-based line of a text file, or the
-//! record and byte offset of a binary one, and the matrix of a multi-matrix file
+//! record and byte offset of a binary one (for a MAT-file the data element and byte, inside
+//! the decompressed data of a compressed element), and the matrix or variable of a multi-matrix file
 //! ([`IoError::Parse`] with a [`ParseErrorKind`]). NaN and infinite values are rejected on
 //! reading and writing: no matrix of a structural or state-space model may hold them.
 //!
 //! # When not to use it
 //!
 //! The readers load a whole file into memory. For matrices too large for that, or for MATLAB
-//! `.mat` files (not supported yet), use another tool to convert them first. The dense readers
+//! v7.3 (HDF5) `.mat` files, use another tool to convert them first. The dense readers
 //! ([`read_matrix_market`], [`read_op4`]) build an n × m matrix: use the sparse ones for large
 //! NASTRAN K and M.
 #![deny(missing_docs)]
 
 mod dofmap;
 mod error;
+mod mat;
 mod matrix;
 mod mm;
 mod op4;
@@ -51,6 +57,9 @@ mod uff;
 pub use dofmap::{parse_dof_map, read_dof_map};
 pub use error::{IoError, Location, ParseErrorKind, Result};
 pub use faer::c64;
+pub use mat::{
+    MatClass, MatKind, MatValue, MatVariable, parse_mat, read_mat, read_mat_matrix, write_mat,
+};
 pub use matrix::{DENSE_LIMIT, Matrix, Scalar, SparseMatrix, Triplets};
 pub use mm::{
     MatrixMarket, MmField, MmFormat, MmHeader, MmSymmetry, format_matrix_market,

@@ -103,15 +103,19 @@ pub struct FrfOptions {
     /// Poles with `|λ|` below this (rad/s) are classified as rigid-body and treated as exact
     /// zeros in the pole-on-axis test.
     pub rigid_body_threshold_rad_s: f64,
+    /// Balance A by exact power-of-two scaling before the eigen, block-diagonal and Hessenberg
+    /// kernels (recommended; the dense reference never balances).
+    pub balance: bool,
 }
 
 impl FrfOptions {
-    /// Automatic kernel choice, `κ(T) ≤ 10⁵`, rigid-body threshold 2π·0.01 rad/s.
+    /// Automatic kernel choice, `κ(T) ≤ 10⁵`, rigid-body threshold 2π·0.01 rad/s, balancing on.
     pub fn auto() -> Self {
         FrfOptions {
             path: PathChoice::Auto,
             max_eigvec_condition: 1e5,
             rigid_body_threshold_rad_s: 2.0 * std::f64::consts::PI * 0.01,
+            balance: true,
         }
     }
 
@@ -674,6 +678,73 @@ fn block_diagonal(
     )))
 }
 
+/// Diagonal balancing by powers of two (EISPACK `balanc`, LAPACK `dgebal` without
+/// permutations): `A ← S⁻¹AS`, `B ← S⁻¹B`, `C ← CS`, iterated until no row/column pair gains
+/// more than 5 %. Exact in floating point, the transfer function is unchanged, and the
+/// eigenvalue, eigenvector and Hessenberg computations that follow see comparable row and column
+/// norms: badly scaled physical-coordinate plants (a 20 kg seat on a 2500 kg airframe) keep
+/// their accuracy.
+fn balance(sys: &StateSpace) -> Result<StateSpace, SsError> {
+    let mut a = sys.a().clone();
+    let mut b = sys.b().clone();
+    let mut c = sys.c().clone();
+    let n = a.nrows();
+    let radix = 2.0f64;
+    let b2 = radix * radix;
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    col += a[(j, i)].abs();
+                    row += a[(i, j)].abs();
+                }
+            }
+            if col == 0.0 || row == 0.0 {
+                continue;
+            }
+            let total = col + row;
+            let mut f = 1.0;
+            let mut g = row / radix;
+            while col < g && f < 1e150 {
+                f *= radix;
+                col *= b2;
+            }
+            g = row * radix;
+            while col >= g && f > 1e-150 {
+                f /= radix;
+                col /= b2;
+            }
+            if (col + row) / f < 0.95 * total {
+                converged = false;
+                let inv = 1.0 / f;
+                for j in 0..n {
+                    a[(i, j)] *= inv;
+                    a[(j, i)] *= f;
+                }
+                for j in 0..b.ncols() {
+                    b[(i, j)] *= inv;
+                }
+                for r in 0..c.nrows() {
+                    c[(r, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    StateSpace::new(
+        a,
+        b,
+        c,
+        sys.d().clone(),
+        sys.inputs().to_vec(),
+        sys.outputs().to_vec(),
+    )
+}
+
 /// Eigenvalues only.
 pub(crate) fn real_eigen_values(a: MatRef<'_, f64>) -> Result<Vec<c64>, SsError> {
     let n = a.nrows();
@@ -770,8 +841,9 @@ impl FrequencyResponse {
     /// [`SsError::EigenFailed`] if the eigenvalue solver does not converge;
     /// [`SsError::Incompatible`] if the modal kernel is forced on an `A` that is not
     /// block-diagonal.
-    pub fn prepare(sys: &StateSpace, opts: &FrfOptions) -> Result<Self, SsError> {
+    pub fn prepare(sys_in: &StateSpace, opts: &FrfOptions) -> Result<Self, SsError> {
         let start = Instant::now();
+        let sys = sys_in;
         let a = sys.a().as_ref();
         let (n, p, m) = (sys.n_states(), sys.n_outputs(), sys.n_inputs());
         let mut report = PrepReport {
@@ -823,6 +895,14 @@ impl FrequencyResponse {
             }
         }
 
+        // Every other path works on the balanced plant (same transfer function).
+        let balanced = if opts.balance {
+            balance(sys_in)?
+        } else {
+            sys_in.clone()
+        };
+        let sys = &balanced;
+        let a = sys.a().as_ref();
         // Every other path needs the poles; the eigen path also needs the vectors.
         let (re, im, u) = real_eigen(a)?;
         let eig: Vec<c64> = re.iter().zip(&im).map(|(&r, &i)| c64::new(r, i)).collect();
@@ -926,9 +1006,9 @@ impl FrequencyResponse {
                 d: sys.d().clone(),
                 poles,
                 kernel: Kernel::Dense(DenseModel {
-                    a: sys.a().clone(),
-                    b: sys.b().clone(),
-                    c: sys.c().clone(),
+                    a: sys_in.a().clone(),
+                    b: sys_in.b().clone(),
+                    c: sys_in.c().clone(),
                 }),
                 report,
             });

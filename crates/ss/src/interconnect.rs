@@ -279,6 +279,9 @@ fn rcond_real(m: MatRef<'_, f64>) -> f64 {
 /// Reciprocal 1-norm condition number of a small complex matrix, and its inverse.
 fn rcond_complex(m: MatRef<'_, c64>) -> (f64, Mat<c64>) {
     let n = m.nrows();
+    if n == 0 {
+        return (1.0, Mat::zeros(0, 0));
+    }
     let inv = m.partial_piv_lu().inverse();
     let n1 = |x: MatRef<'_, c64>| {
         (0..n)

@@ -71,7 +71,14 @@ pub(crate) fn check_finite(name: &'static str, m: &Mat<f64>) -> Result<(), SsErr
 }
 
 /// `(A, B, C, D, inputs, outputs)`, as returned by [`StateSpace::into_parts`].
-pub type Parts = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>, Vec<Channel>, Vec<Channel>);
+pub type Parts = (
+    Mat<f64>,
+    Mat<f64>,
+    Mat<f64>,
+    Mat<f64>,
+    Vec<Channel>,
+    Vec<Channel>,
+);
 
 impl StateSpace {
     /// Builds and validates a plant.

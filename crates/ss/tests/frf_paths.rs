@@ -222,3 +222,44 @@ fn batched_sweep_equals_single_frequency_evaluation() {
         }
     }
 }
+
+#[test]
+fn badly_scaled_physical_plant_stays_accurate() {
+    // A 20 kg seat on a 2500 kg floor joined to a 900 kg mass: A's entries span 10⁰…10⁵. The
+    // reference is the dense LU; balancing keeps the fast kernels at the same accuracy.
+    let m = [900.0, 2500.0, 20.0];
+    let springs = [(0usize, 1usize, 2.0e7), (1, 2, 2.0e5)];
+    let mut k = faer::Mat::<f64>::zeros(3, 3);
+    for (i, j, kk) in springs {
+        k[(i, i)] += kk;
+        k[(j, j)] += kk;
+        k[(i, j)] -= kk;
+        k[(j, i)] -= kk;
+    }
+    let n = 6;
+    let mut a = faer::Mat::<f64>::zeros(n, n);
+    for i in 0..3 {
+        a[(i, 3 + i)] = 1.0;
+        for j in 0..3 {
+            a[(3 + i, j)] = -k[(i, j)] / m[i];
+            a[(3 + i, 3 + j)] = -3.2e-4 * k[(i, j)] / m[i];
+        }
+    }
+    let b = faer::Mat::<f64>::from_fn(n, 3, |i, j| {
+        if i >= 3 && i - 3 == j {
+            1.0 / m[j]
+        } else {
+            0.0
+        }
+    });
+    let c = faer::Mat::<f64>::from_fn(3, n, |i, j| a[(3 + i, j)]);
+    let d = faer::Mat::<f64>::from_fn(3, 3, |i, j| if i == j { 1.0 / m[i] } else { 0.0 });
+    let sys = StateSpace::unnamed(a, b, c, d).unwrap();
+    let w = log_grid(1.0, 100.0, 400);
+    let (reference, _) = sweep(&sys, Some(FrfPath::DenseLu), &w);
+    for path in [None, Some(FrfPath::Hessenberg)] {
+        let (g, frf) = sweep(&sys, path, &w);
+        let e = peak_relative_error(&g, &reference);
+        assert!(e < 1e-11, "{:?}: error {e:e}", frf.path());
+    }
+}
