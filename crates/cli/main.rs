@@ -6,6 +6,7 @@
 
 mod frf;
 mod output;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -22,12 +23,21 @@ struct Cli {
 enum Command {
     /// Frequency response of a state-space plant given as Matrix Market files.
     Frf(frf::FrfArgs),
+    /// Run a TOML scenario and write its results (summary.json, one CSV per analysis).
+    Run(run::RunArgs),
+    /// Validate a TOML scenario without running it.
+    Check(run::CheckArgs),
+    /// List the analyses (and device presets) a scenario can use.
+    List,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Frf(args) => frf::run(&args),
+        Command::Run(args) => run::run(&args),
+        Command::Check(args) => run::check(&args),
+        Command::List => run::list(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

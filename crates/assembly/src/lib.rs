@@ -1,1 +1,27 @@
-//! tmp
+//! Scenarios for rotorvib: the TOML description of a helicopter, its loads, its devices and what
+//! to compute; validated with every error's place, built into a plant, loads and devices, and
+//! run as analyses.
+//!
+//! - [`schema`]: the serde structures of a scenario file (every table denies unknown keys);
+//! - [`model`]: validation into a [`Model`] (rotor, plant, load cases, sensors, devices, device
+//!   sets, analyses), collecting every problem with its file, line and column ([`diag`]);
+//! - [`devices`]: device recipes from `[[devices]]`, built fresh for every run;
+//! - [`loops`]: device loops closed on the nominal plant, in the frequency domain and, for the
+//!   poles, in state space from the devices' realizations;
+//! - [`run`]: the analyses, returning `summary.json` and one table per analysis;
+//! - [`tuning`]: tuning device parameters on cached plant blocks;
+//!
+//! This crate is the only one that knows TOML. It reads model files through `rotorvib-io` and
+//! writes nothing: the binary writes the results.
+#![deny(missing_docs)]
+
+pub mod devices;
+pub mod diag;
+pub mod loops;
+pub mod model;
+pub mod run;
+pub mod schema;
+pub mod tuning;
+
+pub use model::{ANALYSIS_KINDS, Analysis, AnalysisKind, LoadCase, Model, Rotor, ScenarioError, Sensor, load_scenario};
+pub use run::{RunError, RunOptions, RunOutput, Summary, run};

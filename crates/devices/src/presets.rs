@@ -622,7 +622,9 @@ pub struct TmaConfig {
 pub struct DenHartog {
     /// f = ω_a/ω_p = 1/(1 + μ).
     pub frequency_ratio: f64,
-    /// ζ = c_a/(2 m_a ω_a) = √(3μ/(8(1 + μ)³)).
+    /// ζ = c_a/(2 m_a ω_p) = √(3μ/(8(1 + μ)³)), referred to the primary's natural frequency
+    /// ω_p as in Den Hartog's derivation (referred to the absorber's own ω_a the same optimum
+    /// reads √(3μ/(8(1 + μ)))).
     pub damping_ratio: f64,
 }
 
@@ -695,7 +697,8 @@ impl Tma {
     }
 
     /// Den Hartog's starting value for a primary of modal mass M (kg) and natural frequency
-    /// ω_p (rad/s): m_a = μM, ω_a = fω_p, k_a = m_a ω_a², c_a = 2ζ m_a ω_a ([`den_hartog_optimum`]).
+    /// ω_p (rad/s): m_a = μM, ω_a = fω_p, k_a = m_a ω_a², c_a = 2ζ m_a ω_p ([`den_hartog_optimum`],
+    /// whose ζ is referred to ω_p).
     ///
     /// # Errors
     /// [`DeviceError::Tuning`] unless M, ω_p, μ > 0.
@@ -714,7 +717,8 @@ impl Tma {
         let wa = o.frequency_ratio * primary_omega_rad_s;
         Tma::new(TmaConfig {
             mass_kg: m,
-            spring: SpringProps::elastic(m * wa * wa).with_viscous(2.0 * o.damping_ratio * m * wa),
+            spring: SpringProps::elastic(m * wa * wa)
+                .with_viscous(2.0 * o.damping_ratio * m * primary_omega_rad_s),
             axis,
         })
     }

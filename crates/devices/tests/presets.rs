@@ -234,7 +234,8 @@ fn tma_reproduces_den_hartog_fixed_points_and_equal_heights() {
     assert!((get("mass_kg") - ma).abs() < 1e-12);
     let wa = (get("stiffness_n_per_m") / ma).sqrt();
     assert!((wa - opt.frequency_ratio * wp).abs() < 1e-9 * wp);
-    assert!((get("damping_n_s_per_m") / (2.0 * ma * wa) - opt.damping_ratio).abs() < 1e-12);
+    // Den Hartog refers ζ to the primary: c_a = 2ζ m_a ω_p.
+    assert!((get("damping_n_s_per_m") / (2.0 * ma * wp) - opt.damping_ratio).abs() < 1e-12);
 }
 
 #[test]

@@ -1,0 +1,164 @@
+//! Devices of a scenario: recipes built from `[[devices]]`, tied to plant channels.
+//!
+//! A recipe is data (preset, parameters, terminal ties), so a model stays `Clone` and every
+//! run or tuning study builds its own mutable device instances.
+
+use rotorvib_devices::{
+    Davi, DaviConfig, Device, DeviceError, Element, Elastomer, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig, Msa,
+    MsaConfig, Network, PortLiquid, Role, SpringProps, Terminal, TerminalAxis, Tma, TmaConfig,
+};
+use rotorvib_human::{CushionConfig, HumanError, SeatedOccupant, boileau_rakheja, wan_schimmels};
+use thiserror::Error;
+
+/// A device recipe that cannot be built.
+#[derive(Debug, Error)]
+pub enum RecipeError {
+    /// A parameter the preset needs is missing.
+    #[error("the {preset} preset needs params.{key}")]
+    Missing {
+        /// The preset.
+        preset: String,
+        /// The missing key.
+        key: String,
+    },
+    /// The preset is not known.
+    #[error("unknown preset '{preset}' (one of {known})")]
+    UnknownPreset {
+        /// What was asked for.
+        preset: String,
+        /// The presets there are.
+        known: String,
+    },
+    /// The device library refused a value.
+    #[error(transparent)]
+    Device(#[from] DeviceError),
+    /// The occupant model refused a value.
+    #[error(transparent)]
+    Human(#[from] HumanError),
+}
+
+/// The presets a scenario may name, with their terminals and parameters (for `rotorvib list`).
+pub const PRESETS: [(&str, &str); 8] = [
+    ("msa", "mass-spring absorber across a strut; terminals [end1, end2]; beater_mass_kg, spring_stiffness_n_per_m, spring_damping_n_s_per_m, spring_loss_factor"),
+    ("davi", "dynamic antiresonant vibration isolator; terminals [seat, floor]; beater_mass_kg, lever_ratio (the seat spring is in the plant)"),
+    ("tma", "damped tuned-mass absorber; terminal [attachment]; mass_kg, stiffness_n_per_m, damping_n_s_per_m, loss_factor"),
+    ("live", "liquid inertia vibration eliminator; terminals [seat, floor] as the DAVI; port_liquid_mass_kg, area_ratio"),
+    ("mva", "isotropic mast vibration absorber; terminals [hub_x, hub_y]; mass_kg, stiffness_n_per_m, damping_n_s_per_m (rotating); rotor speed from [rotor]"),
+    ("wan-schimmels", "seated occupant (fixture), 4 DOF; terminal [seat]; internal outputs pelvis, viscera, chest, head; optional cushion"),
+    ("boileau-rakheja", "seated occupant (fixture), 4 DOF; terminal [seat]; optional cushion"),
+    ("network", "a general lumped network: internal = [labels], elements = [{ name, kind = mass|spring|damper|lever, … }]; role in params.fixture = 1 for a fixture"),
+];
+
+/// How to build one device, and where it is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceRecipe {
+    /// Unique name.
+    pub name: String,
+    /// Preset name.
+    pub preset: String,
+    /// Terminal axis.
+    pub axis: TerminalAxis,
+    /// Parameters, in file order.
+    pub params: Vec<(String, f64)>,
+    /// Occupants: the cushion.
+    pub cushion: Option<CushionConfig>,
+    /// Network: terminal labels, internal labels and elements.
+    pub network: Option<(Vec<String>, Vec<String>, Vec<Element>)>,
+    /// Per terminal: (plant output index of its motion, plant input index of its force).
+    pub ties: Vec<(usize, usize)>,
+}
+
+fn param(params: &[(String, f64)], key: &str) -> Option<f64> {
+    params.iter().rev().find(|(k, _)| k == key).map(|(_, v)| *v)
+}
+
+fn need(params: &[(String, f64)], preset: &str, key: &str) -> Result<f64, RecipeError> {
+    param(params, key).ok_or_else(|| RecipeError::Missing {
+        preset: preset.into(),
+        key: key.into(),
+    })
+}
+
+fn spring(params: &[(String, f64)], preset: &str, prefix: &str) -> Result<SpringProps, RecipeError> {
+    let k = need(params, preset, &format!("{prefix}stiffness_n_per_m"))?;
+    let mut s = SpringProps::elastic(k);
+    if let Some(eta) = param(params, &format!("{prefix}loss_factor")) {
+        s = s.with_loss_factor(eta);
+    }
+    if let Some(c) = param(params, &format!("{prefix}damping_n_s_per_m")) {
+        s = s.with_viscous(c);
+    }
+    Ok(s)
+}
+
+impl DeviceRecipe {
+    /// Builds a fresh device. `rotor_speed_rad_s` feeds presets that rotate with the mast.
+    ///
+    /// # Errors
+    /// The device library's error for a missing or out-of-range parameter.
+    pub fn build(&self, rotor_speed_rad_s: f64) -> Result<Box<dyn Device>, RecipeError> {
+        let p = &self.params;
+        let axis = self.axis.clone();
+        let mut dev: Box<dyn Device> = match self.preset.as_str() {
+            "msa" => Box::new(Msa::new(MsaConfig {
+                beater_mass_kg: need(p, "msa", "beater_mass_kg")?,
+                spring: spring(p, "msa", "spring_")?,
+                axis,
+            })?),
+            "tma" => Box::new(Tma::new(TmaConfig {
+                mass_kg: need(p, "tma", "mass_kg")?,
+                spring: spring(p, "tma", "")?,
+                axis,
+            })?),
+            "davi" => Box::new(Davi::new(DaviConfig {
+                beater_mass_kg: need(p, "davi", "beater_mass_kg")?,
+                lever_ratio: need(p, "davi", "lever_ratio")?,
+                axis,
+            })?),
+            "live" => Box::new(Live::new(LiveConfig {
+                port: PortLiquid::Mass {
+                    mass_kg: need(p, "live", "port_liquid_mass_kg")?,
+                },
+                area_ratio: need(p, "live", "area_ratio")?,
+                elastomer: Elastomer::InPlant,
+                axis,
+            })?),
+            "mva" => Box::new(IsotropicMva::new(IsotropicMvaConfig {
+                mass_kg: need(p, "mva", "mass_kg")?,
+                stiffness_n_per_m: need(p, "mva", "stiffness_n_per_m")?,
+                rotating_damping_n_s_per_m: param(p, "damping_n_s_per_m").unwrap_or(0.0),
+                rotor_speed_rad_s,
+            })?),
+            "wan-schimmels" => Box::new(SeatedOccupant::new(&wan_schimmels(), self.cushion)?),
+            "boileau-rakheja" => Box::new(SeatedOccupant::new(&boileau_rakheja(), self.cushion)?),
+            "network" => {
+                let (terms, internal, elements) = self.network.clone().unwrap_or_default();
+                let role = if param(p, "fixture").unwrap_or(0.0) != 0.0 { Role::Fixture } else { Role::Treatment };
+                let terminals = terms.into_iter().map(|l| Terminal::new(l, self.axis.clone())).collect();
+                let net = Network::new(terminals, internal, role, elements)?;
+                let names: Vec<String> = net.parameters().iter().map(|q| q.name.clone()).collect();
+                let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+                Box::new(net.with_tunable(&refs)?)
+            }
+            other => {
+                return Err(RecipeError::UnknownPreset {
+                    preset: other.into(),
+                    known: PRESETS.map(|p| p.0).join(", "),
+                });
+            }
+        };
+        // Every parameter goes through the device's own setter: unknown names are reported with
+        // the list the device knows, values outside its physical bounds are refused.
+        let constructor_only = ["fixture"];
+        for (k, v) in p {
+            if self.preset == "network" || constructor_only.contains(&k.as_str()) {
+                continue;
+            }
+            if self.preset == "mva" && k == "damping_n_s_per_m" {
+                continue;
+            }
+            dev.set_parameter(k, *v)?;
+        }
+        Ok(dev)
+    }
+}

@@ -1,0 +1,997 @@
+//! From a parsed scenario to a validated model: rotor, plant, load cases, sensors, analyses.
+//!
+//! Validation collects every problem it can find (missing files, unknown channels, bad values)
+//! with its place, and reports them together: a user fixes a scenario in one round.
+
+use crate::devices::{DeviceRecipe, PRESETS};
+use crate::diag::{Diagnostic, Diagnostics, format_diagnostics};
+use crate::schema::{AnalysisSpec, ChannelSpec, DeviceSpec, PlantSpec, ScenarioSpec};
+use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
+use rotorvib_human::CushionConfig;
+use faer::{Mat, c64};
+use rotorvib_io::Matrix;
+use rotorvib_ss::{Channel, Quantity, StateSpace};
+use std::collections::HashSet;
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+use toml::Spanned;
+
+/// A scenario that could not be loaded.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// The TOML text does not parse, or a key is unknown: parsing stops at the first.
+    #[error("{}:{line}:{col}: {message}", file.display())]
+    Syntax {
+        /// The scenario file.
+        file: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// Validation found problems: all of them, each with its place.
+    #[error("{}{} problem{} in {}", format_diagnostics(file, items), items.len(), if items.len() == 1 { "" } else { "s" }, file.display())]
+    Invalid {
+        /// The scenario file.
+        file: PathBuf,
+        /// The problems, in file order.
+        items: Vec<Diagnostic>,
+    },
+}
+
+/// The rotor: number of blades and speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotor {
+    /// N_b.
+    pub blades: u32,
+    /// Ω, rad/s.
+    pub omega_rad_s: f64,
+}
+
+impl Rotor {
+    /// The blade-passage frequency N_b·Ω/(2π), Hz.
+    pub fn nb_per_rev_hz(&self) -> f64 {
+        self.blades as f64 * self.omega_rad_s / (2.0 * PI)
+    }
+}
+
+/// A harmonic load case on plant inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadCase {
+    /// Name.
+    pub name: String,
+    /// Load frequency ω, rad/s.
+    pub omega_rad_s: f64,
+    /// `(input index, peak phasor A e^{jφ})` pairs, N or N·m.
+    pub forces: Vec<(usize, c64)>,
+}
+
+/// A performance sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensor {
+    /// Output index in the plant.
+    pub output: usize,
+    /// Weight in J = Σ wᵢ|zᵢ|².
+    pub weight: f64,
+}
+
+/// What an analysis computes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnalysisKind {
+    /// The response at each load case's frequency at every sensor.
+    Harmonic,
+    /// The response over a frequency band.
+    Sweep {
+        /// Frequencies, rad/s.
+        omegas_rad_s: Vec<f64>,
+        /// Output indices recorded.
+        outputs: Vec<usize>,
+    },
+    /// Poles, damping and the stability verdict.
+    Stability,
+}
+
+impl AnalysisKind {
+    /// The kind's name in scenarios and summaries.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AnalysisKind::Harmonic => "harmonic",
+            AnalysisKind::Sweep { .. } => "sweep",
+            AnalysisKind::Stability => "stability",
+        }
+    }
+}
+
+/// One analysis to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    /// Unique name.
+    pub name: String,
+    /// What it computes.
+    pub kind: AnalysisKind,
+    /// Load case indices it runs.
+    pub load_cases: Vec<usize>,
+    /// Device set indices it compares with the nominal plant.
+    pub device_sets: Vec<usize>,
+}
+
+/// A device of the scenario: its recipe and its role.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioDevice {
+    /// How to build it and where it is attached.
+    pub recipe: DeviceRecipe,
+    /// Treatment or fixture (fixtures are in every configuration, the baseline included).
+    pub role: Role,
+    /// Its added mass, kg, as built from the scenario.
+    pub added_mass_kg: f64,
+}
+
+/// A named set of treatments evaluated together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceSet {
+    /// Name.
+    pub name: String,
+    /// Indices into [`Model::devices`] (treatments only).
+    pub members: Vec<usize>,
+}
+
+/// A validated scenario, ready to run.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Scenario name.
+    pub name: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// The rotor.
+    pub rotor: Rotor,
+    /// The nominal plant.
+    pub plant: StateSpace,
+    /// Each output channel's axis (x, y, z or a named direction).
+    pub output_axes: Vec<String>,
+    /// Rigid-body threshold, rad/s.
+    pub rigid_body_threshold_rad_s: f64,
+    /// Load cases.
+    pub load_cases: Vec<LoadCase>,
+    /// Performance sensors.
+    pub sensors: Vec<Sensor>,
+    /// Devices (treatments and fixtures).
+    pub devices: Vec<ScenarioDevice>,
+    /// Device sets.
+    pub device_sets: Vec<DeviceSet>,
+    /// Analyses, in file order.
+    pub analyses: Vec<Analysis>,
+}
+
+impl Model {
+    /// Indices of the fixture devices (present in every configuration).
+    pub fn fixtures(&self) -> Vec<usize> {
+        (0..self.devices.len()).filter(|&i| self.devices[i].role == Role::Fixture).collect()
+    }
+}
+
+/// The analysis kinds a scenario may name, with their keys (for `rotorvib list`).
+pub const ANALYSIS_KINDS: [(&str, &str); 3] = [
+    ("harmonic", "response at each load case's frequency (N_b/rev by default) at every sensor; keys: load_cases"),
+    ("sweep", "response over a band; keys: freq_hz = [lo, hi] (Hz), points (400), log (true), outputs, load_cases"),
+    ("stability", "poles, natural frequencies, damping ratios and the verdict (rigid-body poles apart)"),
+];
+
+/// Parses and validates a scenario. `file` names the scenario in messages and anchors relative
+/// paths; `text` is its content (the caller reads the file).
+///
+/// # Errors
+/// [`ScenarioError::Syntax`] for a TOML error or an unknown key (the first one);
+/// [`ScenarioError::Invalid`] with every validation problem otherwise.
+pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
+    let spec: ScenarioSpec = toml::from_str(text).map_err(|e| {
+        let index = crate::diag::LineIndex::new(text);
+        let place = e.span().map(|s| index.place(s.start));
+        ScenarioError::Syntax {
+            file: file.to_path_buf(),
+            line: place.map_or(1, |p| p.line),
+            col: place.map_or(1, |p| p.col),
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    let mut d = Diagnostics::new(file, text);
+    let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let name = spec
+        .name
+        .as_ref()
+        .map(|n| n.get_ref().clone())
+        .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into()));
+    if let Some(n) = &spec.name
+        && (n.get_ref().is_empty() || n.get_ref().contains(['/', '\\']) || n.get_ref().starts_with('.'))
+    {
+        d.at(
+            &n.span(),
+            format!(
+                "scenario name '{}' must be non-empty, without slashes and not start with a dot (it names the result folder)",
+                n.get_ref()
+            ),
+        );
+    }
+    let rotor = validate_rotor(&spec, &mut d);
+    let built = build_plant(spec.plant.get_ref(), &spec.plant, &base, &mut d);
+    let load_cases = validate_loads(&spec, &built.channels, rotor, &mut d);
+    let sensors = validate_sensors(&spec, &built.channels, &mut d);
+    let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
+    let device_sets = validate_device_sets(&spec, &devices, &mut d);
+    let analyses = validate_analyses(&spec, &built.channels, &load_cases, &sensors, &device_sets, &mut d);
+    let (Some(plant), true) = (built.plant, d.is_empty()) else {
+        return Err(ScenarioError::Invalid {
+            file: file.to_path_buf(),
+            items: d.into_items(),
+        });
+    };
+    Ok(Model {
+        name,
+        file: file.to_path_buf(),
+        rotor: rotor.expect("validated"),
+        plant,
+        output_axes: built.axes,
+        rigid_body_threshold_rad_s: built.rigid_rad_s,
+        load_cases,
+        sensors,
+        devices,
+        device_sets,
+        analyses,
+    })
+}
+
+fn parse_axis(s: &str) -> TerminalAxis {
+    match s {
+        "x" => TerminalAxis::X,
+        "y" => TerminalAxis::Y,
+        "z" => TerminalAxis::Z,
+        other => TerminalAxis::Along(other.to_string()),
+    }
+}
+
+fn table_numbers(t: &toml::Table, what: &str, span: &std::ops::Range<usize>, d: &mut Diagnostics) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let x = match v {
+            toml::Value::Float(f) => Some(*f),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        match x {
+            Some(x) if x.is_finite() => out.push((k.clone(), x)),
+            _ => d.at(span, format!("{what}.{k} must be a finite number, got {v}")),
+        }
+    }
+    out
+}
+
+fn network_of(dv: &DeviceSpec, labels: &[String], d: &mut Diagnostics) -> Option<(Vec<String>, Vec<String>, Vec<Element>)> {
+    let name = dv.name.get_ref();
+    let internal: Vec<String> = dv.internal.as_ref().map(|v| v.iter().map(|s| s.get_ref().clone()).collect()).unwrap_or_default();
+    let all: Vec<String> = labels.iter().cloned().chain(internal.iter().cloned()).collect();
+    let Some(elements) = &dv.elements else {
+        d.at(&dv.preset.span(), format!("device '{name}': a network needs elements = [...]"));
+        return None;
+    };
+    let dof = |s: &str, span: &std::ops::Range<usize>, d: &mut Diagnostics| -> Option<usize> {
+        let i = all.iter().position(|l| l == s);
+        if i.is_none() {
+            d.at(span, format!("device '{name}': no DOF named '{s}' (DOFs: {})", all.join(", ")));
+        }
+        i
+    };
+    let mut out = Vec::new();
+    for e in elements {
+        let e = e.get_ref();
+        let en = e.name.get_ref().clone();
+        let num = |v: &Option<Spanned<f64>>| v.as_ref().map(|x| *x.get_ref());
+        match e.kind.get_ref().as_str() {
+            "mass" => {
+                let (Some(dd), Some(m)) = (&e.dof, num(&e.mass_kg)) else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': a mass needs dof and mass_kg"));
+                    continue;
+                };
+                if let Some(i) = dof(dd.get_ref(), &dd.span(), d) {
+                    out.push(Element::mass(en, i, m));
+                }
+            }
+            "spring" | "damper" => {
+                let Some(b) = &e.between else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': needs between = [dof, dof|\"ground\"]"));
+                    continue;
+                };
+                let v = b.get_ref();
+                if v.len() != 2 {
+                    d.at(&b.span(), format!("device '{name}', element '{en}': between takes two DOFs"));
+                    continue;
+                }
+                let a = dof(&v[0], &b.span(), d);
+                let bb = if v[1] == "ground" { Some(None) } else { dof(&v[1], &b.span(), d).map(Some) };
+                let (Some(a), Some(bb)) = (a, bb) else { continue };
+                if e.kind.get_ref() == "spring" {
+                    let Some(k) = num(&e.stiffness_n_per_m) else {
+                        d.at(&e.kind.span(), format!("device '{name}', element '{en}': a spring needs stiffness_n_per_m"));
+                        continue;
+                    };
+                    let mut sp = SpringProps::elastic(k);
+                    if let Some(eta) = num(&e.loss_factor) {
+                        sp = sp.with_loss_factor(eta);
+                    }
+                    if let Some(c) = num(&e.damping_n_s_per_m) {
+                        sp = sp.with_viscous(c);
+                    }
+                    out.push(Element::spring(en, a, bb, sp));
+                } else {
+                    let Some(c) = num(&e.damping_n_s_per_m) else {
+                        d.at(&e.kind.span(), format!("device '{name}', element '{en}': a damper needs damping_n_s_per_m"));
+                        continue;
+                    };
+                    out.push(Element::damper(en, a, bb, c));
+                }
+            }
+            "lever" => {
+                let (Some(c), Some(m)) = (&e.coefficients, num(&e.mass_kg)) else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': a lever needs mass_kg and coefficients = {{ dof = a, … }}"));
+                    continue;
+                };
+                let mut coeffs = Vec::new();
+                for (k, v) in table_numbers(c.get_ref(), "coefficients", &c.span(), d) {
+                    if let Some(i) = dof(&k, &c.span(), d) {
+                        coeffs.push((i, v));
+                    }
+                }
+                out.push(Element::constrained_mass(en, m, coeffs));
+            }
+            other => d.at(&e.kind.span(), format!("device '{name}', element '{en}': unknown kind '{other}' (mass, spring, damper, lever)")),
+        }
+    }
+    Some((labels.to_vec(), internal, out))
+}
+
+fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor>, d: &mut Diagnostics) -> Vec<ScenarioDevice> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for dv in &spec.devices {
+        let span = dv.span();
+        let dv = dv.get_ref();
+        let name = dv.name.get_ref().clone();
+        if !names.insert(name.clone()) {
+            d.at(&dv.name.span(), format!("device '{name}' is defined twice"));
+        }
+        let preset = dv.preset.get_ref().clone();
+        if !PRESETS.iter().any(|p| p.0 == preset) {
+            d.at(&dv.preset.span(), format!("device '{name}': unknown preset '{preset}' (one of {})", PRESETS.map(|p| p.0).join(", ")));
+            continue;
+        }
+        let axis = parse_axis(dv.axis.as_ref().map_or(if preset == "msa" { "strut" } else { "z" }, |a| a.get_ref().as_str()));
+        let params = table_numbers(&dv.params, &format!("device '{name}': params"), &span, d);
+        let cushion = dv.cushion.as_ref().map(|c| {
+            let c = c.get_ref();
+            CushionConfig {
+                stiffness_n_per_m: *c.stiffness_n_per_m.get_ref(),
+                damping_n_s_per_m: *c.damping_n_s_per_m.get_ref(),
+                top_mass_kg: c.top_mass_kg.as_ref().map_or(0.5, |m| *m.get_ref()),
+            }
+        });
+        if cushion.is_some() && !matches!(preset.as_str(), "wan-schimmels" | "boileau-rakheja") {
+            d.at(&dv.name.span(), format!("device '{name}': a cushion belongs to an occupant preset"));
+        }
+        let mut ties = Vec::new();
+        let mut labels = Vec::new();
+        for (k, t) in dv.terminals.iter().enumerate() {
+            let t = t.get_ref();
+            labels.push(t.label.as_ref().map_or(format!("t{}", k + 1), |l| l.get_ref().clone()));
+            let mo = ch.output(t.motion.get_ref());
+            match mo {
+                None => d.at(&t.motion.span(), format!("device '{name}': no plant output named '{}'", t.motion.get_ref())),
+                Some(i) if !ch.outputs[i].quantity.is_motion() => d.at(
+                    &t.motion.span(),
+                    format!("device '{name}': output '{}' carries {}, not a motion (displacement, velocity or acceleration)", t.motion.get_ref(), ch.outputs[i].quantity),
+                ),
+                _ => {}
+            }
+            let fi = ch.input(t.force.get_ref());
+            match fi {
+                None => d.at(&t.force.span(), format!("device '{name}': no plant input named '{}'", t.force.get_ref())),
+                Some(i) if !ch.inputs[i].quantity.is_load() => d.at(
+                    &t.force.span(),
+                    format!("device '{name}': input '{}' carries {}, not a force or moment", t.force.get_ref(), ch.inputs[i].quantity),
+                ),
+                _ => {}
+            }
+            if let (Some(a), Some(b)) = (mo, fi) {
+                ties.push((a, b));
+            }
+        }
+        let network = if preset == "network" { network_of(dv, &labels, d) } else { None };
+        let recipe = DeviceRecipe {
+            name: name.clone(),
+            preset: preset.clone(),
+            axis,
+            params,
+            cushion,
+            network,
+            ties,
+        };
+        let omega = rotor.map_or(1.0, |r| r.omega_rad_s);
+        match recipe.build(omega) {
+            Ok(dev) => {
+                let n = dev.terminals().len();
+                if dv.terminals.len() != n {
+                    d.at(
+                        &dv.name.span(),
+                        format!(
+                            "device '{name}': the {preset} preset has {n} terminals ({}), {} given",
+                            dev.terminals().iter().map(|t| t.label.clone()).collect::<Vec<_>>().join(", "),
+                            dv.terminals.len()
+                        ),
+                    );
+                } else if recipe.ties.len() == n {
+                    out.push(ScenarioDevice {
+                        role: dev.role(),
+                        added_mass_kg: dev.added_mass_kg(),
+                        recipe,
+                    });
+                }
+            }
+            Err(e) => d.at(&dv.name.span(), format!("device '{name}': {e}")),
+        }
+    }
+    out
+}
+
+fn validate_device_sets(spec: &ScenarioSpec, devices: &[ScenarioDevice], d: &mut Diagnostics) -> Vec<DeviceSet> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for s in &spec.device_sets {
+        let s = s.get_ref();
+        let name = s.name.get_ref().clone();
+        if !names.insert(name.clone()) {
+            d.at(&s.name.span(), format!("device set '{name}' is defined twice"));
+        }
+        let mut members = Vec::new();
+        for m in &s.devices {
+            match devices.iter().position(|x| x.recipe.name == *m.get_ref()) {
+                Some(i) if devices[i].role == Role::Fixture => d.at(
+                    &m.span(),
+                    format!("device set '{name}': '{}' is a fixture, present in every configuration; list treatments only", m.get_ref()),
+                ),
+                Some(i) => members.push(i),
+                None => {
+                    if !spec.devices.iter().any(|x| x.get_ref().name.get_ref() == m.get_ref()) {
+                        d.at(&m.span(), format!("device set '{name}': no device named '{}'", m.get_ref()));
+                    }
+                }
+            }
+        }
+        out.push(DeviceSet { name, members });
+    }
+    if spec.device_sets.is_empty() {
+        let treatments: Vec<usize> = (0..devices.len()).filter(|&i| devices[i].role == Role::Treatment).collect();
+        if !treatments.is_empty() {
+            out.push(DeviceSet {
+                name: "all-treatments".into(),
+                members: treatments,
+            });
+        }
+    }
+    out
+}
+
+fn positive_finite(d: &mut Diagnostics, v: &Spanned<f64>, what: &str) -> Option<f64> {
+    let x = *v.get_ref();
+    if x.is_finite() && x > 0.0 {
+        Some(x)
+    } else {
+        d.at(&v.span(), format!("{what} must be a positive finite number, got {x}"));
+        None
+    }
+}
+
+fn validate_rotor(spec: &ScenarioSpec, d: &mut Diagnostics) -> Option<Rotor> {
+    let r = spec.rotor.get_ref();
+    let blades = *r.blades.get_ref();
+    let blades_ok = if !(2..=64).contains(&blades) {
+        d.at(&r.blades.span(), format!("rotor.blades is {blades}: a rotor has 2 to 64 blades"));
+        None
+    } else {
+        Some(blades as u32)
+    };
+    let omega = match (&r.rpm, &r.omega_rad_s) {
+        (Some(rpm), None) => positive_finite(d, rpm, "rotor.rpm").map(|v| v * 2.0 * PI / 60.0),
+        (None, Some(w)) => positive_finite(d, w, "rotor.omega_rad_s"),
+        (Some(rpm), Some(_)) => {
+            d.at(&rpm.span(), "give the rotor speed once: rpm or omega_rad_s, not both");
+            None
+        }
+        (None, None) => {
+            d.at(&spec.rotor.span(), "the rotor speed is missing: give rpm or omega_rad_s");
+            None
+        }
+    };
+    Some(Rotor {
+        blades: blades_ok?,
+        omega_rad_s: omega?,
+    })
+}
+
+/// Reads a matrix named `file.mtx` or `file.op4:NAME`, relative to `base`.
+fn read_matrix(base: &Path, spec: &Spanned<String>, key: &str, d: &mut Diagnostics) -> Option<Mat<f64>> {
+    let s = spec.get_ref();
+    let (path_part, op4_name) = match s.rsplit_once(':') {
+        Some((p, n)) if p.to_ascii_lowercase().ends_with(".op4") => (p, Some(n)),
+        _ => (s.as_str(), None),
+    };
+    let path = base.join(path_part);
+    let lower = path_part.to_ascii_lowercase();
+    let result = if lower.ends_with(".op4") {
+        match op4_name {
+            Some(n) => rotorvib_io::read_op4_matrix(&path, n),
+            None => {
+                d.at(&spec.span(), format!("plant.{key}: an OP4 file holds several matrices: name one as '{s}:NAME'"));
+                return None;
+            }
+        }
+    } else if lower.ends_with(".mtx") || lower.ends_with(".mm") {
+        rotorvib_io::read_matrix_market(&path)
+    } else {
+        d.at(&spec.span(), format!("plant.{key}: '{s}' is neither a Matrix Market (.mtx) nor an OP4 (.op4:NAME) file"));
+        return None;
+    };
+    match result {
+        Ok(Matrix::Real(m)) => Some(m),
+        Ok(Matrix::Complex(_)) => {
+            d.at(&spec.span(), format!("plant.{key}: {} holds complex values; a plant is real", path.display()));
+            None
+        }
+        Err(e) => {
+            d.at(&spec.span(), format!("plant.{key}: {e}"));
+            None
+        }
+    }
+}
+
+fn default_axis(name: &str) -> String {
+    let last = name.rsplit('.').next().unwrap_or(name);
+    match last.chars().last() {
+        Some(c @ ('x' | 'y' | 'z')) if last.len() >= 2 => c.to_string(),
+        _ => "none".into(),
+    }
+}
+
+fn parse_channel_list(list: &[Spanned<ChannelSpec>], kind: &str, d: &mut Diagnostics) -> Vec<(Channel, String)> {
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for c in list {
+        let c = c.get_ref();
+        let name = c.name.get_ref();
+        if !seen.insert(name.clone()) {
+            d.at(&c.name.span(), format!("{kind} channel '{name}' is listed twice"));
+        }
+        if name.is_empty() || name.chars().any(|ch| ch.is_whitespace() || ch == ',') {
+            d.at(&c.name.span(), format!("{kind} channel name '{name}' must be non-empty, without spaces or commas"));
+        }
+        let q = match Quantity::parse(c.quantity.get_ref()) {
+            Some(q) => q,
+            None => {
+                d.at(
+                    &c.quantity.span(),
+                    format!(
+                        "{kind} channel '{name}': unknown quantity '{}' (one of {})",
+                        c.quantity.get_ref(),
+                        Quantity::ALL.map(|q| q.name()).join(", ")
+                    ),
+                );
+                Quantity::Signal
+            }
+        };
+        let axis = c.axis.as_ref().map(|a| a.get_ref().clone()).unwrap_or_else(|| default_axis(name));
+        out.push((Channel::new(name.clone(), q), axis));
+    }
+    out
+}
+
+fn read_channel_file(base: &Path, spec: &Spanned<String>, kind: &str, d: &mut Diagnostics) -> Vec<(Channel, String)> {
+    let path = base.join(spec.get_ref());
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) => {
+            d.at(&spec.span(), format!("{kind}s_file: cannot read {}: {e}", path.display()));
+            return Vec::new();
+        }
+    };
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') || (i == 0 && t.starts_with("name,")) {
+            continue;
+        }
+        let f: Vec<&str> = t.split(',').map(str::trim).collect();
+        if f.len() < 2 || f.len() > 3 {
+            d.at(&spec.span(), format!("{}:{}: expected name,quantity[,axis]", path.display(), i + 1));
+            continue;
+        }
+        match Quantity::parse(f[1]) {
+            Some(q) => {
+                let axis = f.get(2).map(|s| s.to_string()).unwrap_or_else(|| default_axis(f[0]));
+                out.push((Channel::new(f[0], q), axis));
+            }
+            None => d.at(&spec.span(), format!("{}:{}: unknown quantity '{}'", path.display(), i + 1, f[1])),
+        }
+    }
+    out
+}
+
+/// The plant's channels, known even when its matrices could not be read, so that every
+/// reference to a channel is still checked.
+struct PlantChannels {
+    inputs: Vec<Channel>,
+    outputs: Vec<Channel>,
+}
+
+impl PlantChannels {
+    fn input(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|c| c.name == name)
+    }
+    fn output(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|c| c.name == name)
+    }
+}
+
+struct BuiltPlant {
+    plant: Option<StateSpace>,
+    channels: PlantChannels,
+    axes: Vec<String>,
+    rigid_rad_s: f64,
+}
+
+fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut Diagnostics) -> BuiltPlant {
+    let mut built = BuiltPlant {
+        plant: None,
+        channels: PlantChannels {
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+        },
+        axes: Vec::new(),
+        rigid_rad_s: 2.0 * PI * 0.01,
+    };
+    if p.kind.get_ref() != "state-space" {
+        d.at(&p.kind.span(), format!("plant.kind '{}' is not known (supported: \"state-space\")", p.kind.get_ref()));
+        return built;
+    }
+    let need = |m: &Option<Spanned<String>>, key: &str, d: &mut Diagnostics| -> Option<Mat<f64>> {
+        match m {
+            Some(s) => read_matrix(base, s, key, d),
+            None => {
+                d.at(&whole.span(), format!("plant.{key} is missing: a state-space plant needs a, b and c"));
+                None
+            }
+        }
+    };
+    let (a, b, c, dm) = if let Some(mat) = &p.mat {
+        for (k, v) in [("a", &p.a), ("b", &p.b), ("c", &p.c), ("d", &p.d)] {
+            if let Some(v) = v {
+                d.at(&v.span(), format!("plant.{k}: give the matrices either in plant.mat or as files, not both"));
+            }
+        }
+        let path = base.join(mat.get_ref());
+        let get = |name: &str, required: bool, d: &mut Diagnostics| -> Option<Mat<f64>> {
+            match rotorvib_io::read_mat_matrix(&path, name) {
+                Ok(Matrix::Real(m)) => Some(m),
+                Ok(Matrix::Complex(_)) => {
+                    d.at(&mat.span(), format!("plant.mat: variable {name} in {} is complex; a plant is real", path.display()));
+                    None
+                }
+                Err(rotorvib_io::IoError::MatrixNotFound { .. }) if !required => None,
+                Err(e) => {
+                    d.at(&mat.span(), format!("plant.mat: {e}"));
+                    None
+                }
+            }
+        };
+        (get("A", true, d), get("B", true, d), get("C", true, d), get("D", false, d))
+    } else {
+        (need(&p.a, "a", d), need(&p.b, "b", d), need(&p.c, "c", d), p.d.as_ref().and_then(|s| read_matrix(base, s, "d", d)))
+    };
+    let inputs = match (&p.inputs, &p.inputs_file) {
+        (Some(l), None) => parse_channel_list(l, "input", d),
+        (None, Some(f)) => read_channel_file(base, f, "input", d),
+        (Some(_), Some(f)) => {
+            d.at(&f.span(), "give the input channels once: inputs or inputs_file");
+            Vec::new()
+        }
+        (None, None) => {
+            d.at(&whole.span(), "plant inputs are missing: give inputs = [{ name, quantity }, …] or inputs_file");
+            Vec::new()
+        }
+    };
+    let outputs = match (&p.outputs, &p.outputs_file) {
+        (Some(l), None) => parse_channel_list(l, "output", d),
+        (None, Some(f)) => read_channel_file(base, f, "output", d),
+        (Some(_), Some(f)) => {
+            d.at(&f.span(), "give the output channels once: outputs or outputs_file");
+            Vec::new()
+        }
+        (None, None) => {
+            d.at(&whole.span(), "plant outputs are missing: give outputs = [{ name, quantity }, …] or outputs_file");
+            Vec::new()
+        }
+    };
+    let rigid_hz = match &p.rigid_body_threshold_hz {
+        Some(v) => positive_finite(d, v, "plant.rigid_body_threshold_hz").unwrap_or(0.01),
+        None => 0.01,
+    };
+    built.rigid_rad_s = 2.0 * PI * rigid_hz;
+    built.axes = outputs.iter().map(|(_, a)| a.clone()).collect();
+    built.channels = PlantChannels {
+        inputs: inputs.iter().map(|x| x.0.clone()).collect(),
+        outputs: outputs.iter().map(|x| x.0.clone()).collect(),
+    };
+    let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+        return built;
+    };
+    let dm = dm.unwrap_or_else(|| Mat::zeros(c.nrows(), b.ncols()));
+    if inputs.len() != b.ncols() {
+        d.at(&whole.span(), format!("the plant has {} inputs (columns of B) but {} input channels are named", b.ncols(), inputs.len()));
+        return built;
+    }
+    if outputs.len() != c.nrows() {
+        d.at(&whole.span(), format!("the plant has {} outputs (rows of C) but {} output channels are named", c.nrows(), outputs.len()));
+        return built;
+    }
+    let key_of = |name: &str| -> Option<&Spanned<String>> {
+        match name {
+            "A" => p.a.as_ref(),
+            "B" => p.b.as_ref(),
+            "C" => p.c.as_ref(),
+            "D" => p.d.as_ref(),
+            _ => None,
+        }
+    };
+    match StateSpace::new(a, b, c, dm, inputs.into_iter().map(|x| x.0).collect(), outputs.into_iter().map(|x| x.0).collect()) {
+        Ok(ss) => {
+            built.plant = Some(ss);
+            built
+        }
+        Err(e) => {
+            let span = match &e {
+                rotorvib_ss::SsError::Dimension { name, .. } | rotorvib_ss::SsError::NonFinite { name, .. } => {
+                    key_of(name).map(|s| s.span()).unwrap_or(whole.span())
+                }
+                _ => whole.span(),
+            };
+            d.at(&span, format!("the plant matrices do not fit: {e}"));
+            built
+        }
+    }
+}
+
+fn validate_loads(spec: &ScenarioSpec, plant: &PlantChannels, rotor: Option<Rotor>, d: &mut Diagnostics) -> Vec<LoadCase> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for lc in &spec.load_cases {
+        let l = lc.get_ref();
+        if !names.insert(l.name.get_ref().clone()) {
+            d.at(&l.name.span(), format!("load case '{}' is defined twice", l.name.get_ref()));
+        }
+        let omega = match (&l.per_rev, &l.freq_hz) {
+            (Some(_), Some(f)) => {
+                d.at(&f.span(), format!("load case '{}': give per_rev or freq_hz, not both", l.name.get_ref()));
+                None
+            }
+            (Some(pr), None) => positive_finite(d, pr, "per_rev").and_then(|k| rotor.map(|r| k * r.omega_rad_s)),
+            (None, Some(f)) => positive_finite(d, f, "freq_hz").map(|f| 2.0 * PI * f),
+            (None, None) => rotor.map(|r| r.blades as f64 * r.omega_rad_s),
+        };
+        let mut forces = Vec::new();
+        if l.forces.is_empty() {
+            d.at(&lc.span(), format!("load case '{}' has no forces", l.name.get_ref()));
+        }
+        for f in &l.forces {
+            let f = f.get_ref();
+            let ch = f.channel.get_ref();
+            let idx = match plant.input(ch) {
+                Some(i) => {
+                    let q = plant.inputs[i].quantity;
+                    if !q.is_load() {
+                        d.at(&f.channel.span(), format!("load case '{}': input '{ch}' carries {q}, not a force or moment", l.name.get_ref()));
+                    }
+                    Some(i)
+                }
+                None => {
+                    d.at(&f.channel.span(), format!("load case '{}': no plant input named '{ch}'", l.name.get_ref()));
+                    None
+                }
+            };
+            let amp = *f.amplitude.get_ref();
+            if !amp.is_finite() || amp < 0.0 {
+                d.at(&f.amplitude.span(), format!("amplitude must be finite and non-negative, got {amp}"));
+            }
+            let phase = f.phase_deg.as_ref().map_or(0.0, |p| *p.get_ref());
+            if !phase.is_finite() {
+                d.at(&f.phase_deg.as_ref().expect("finite check").span(), "phase_deg must be finite");
+            }
+            if let Some(i) = idx {
+                forces.push((i, c64::from_polar(amp, phase.to_radians())));
+            }
+        }
+        if let Some(w) = omega {
+            out.push(LoadCase {
+                name: l.name.get_ref().clone(),
+                omega_rad_s: w,
+                forces,
+            });
+        }
+    }
+    out
+}
+
+fn validate_sensors(spec: &ScenarioSpec, plant: &PlantChannels, d: &mut Diagnostics) -> Vec<Sensor> {
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for s in &spec.sensors {
+        let s = s.get_ref();
+        let ch = s.channel.get_ref();
+        if !seen.insert(ch.clone()) {
+            d.at(&s.channel.span(), format!("sensor '{ch}' is listed twice"));
+        }
+        let weight = match &s.weight {
+            Some(w) if !w.get_ref().is_finite() || *w.get_ref() < 0.0 => {
+                d.at(&w.span(), format!("sensor '{ch}': weight must be finite and non-negative, got {}", w.get_ref()));
+                1.0
+            }
+            Some(w) => *w.get_ref(),
+            None => 1.0,
+        };
+        match plant.output(ch) {
+            Some(i) => out.push(Sensor { output: i, weight }),
+            None => d.at(&s.channel.span(), format!("no plant output named '{ch}'")),
+        }
+    }
+    if spec.sensors.is_empty() {
+        // Every output is a sensor with weight 1.
+        out = (0..plant.outputs.len()).map(|i| Sensor { output: i, weight: 1.0 }).collect();
+    }
+    out
+}
+
+fn validate_analyses(
+    spec: &ScenarioSpec,
+    plant: &PlantChannels,
+    loads: &[LoadCase],
+    sensors: &[Sensor],
+    sets: &[DeviceSet],
+    d: &mut Diagnostics,
+) -> Vec<Analysis> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    if spec.analyses.is_empty() {
+        d.general("the scenario has no [[analyses]]: nothing to compute");
+    }
+    for a in &spec.analyses {
+        let a: &AnalysisSpec = a.get_ref();
+        let name = a.name.get_ref();
+        if !names.insert(name.clone()) {
+            d.at(&a.name.span(), format!("analysis '{name}' is defined twice"));
+        }
+        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+            d.at(&a.name.span(), format!("analysis name '{name}' must be non-empty, without slashes, and not start with a dot (it names a file)"));
+        }
+        let load_cases: Vec<usize> = match &a.load_cases {
+            None => (0..loads.len()).collect(),
+            Some(list) => list
+                .iter()
+                .filter_map(|l| {
+                    let i = loads.iter().position(|c| c.name == *l.get_ref());
+                    if i.is_none() {
+                        d.at(&l.span(), format!("analysis '{name}': no load case named '{}'", l.get_ref()));
+                    }
+                    i
+                })
+                .collect(),
+        };
+        let device_sets: Vec<usize> = match &a.device_sets {
+            None => (0..sets.len()).collect(),
+            Some(list) => list
+                .iter()
+                .filter_map(|l| {
+                    let i = sets.iter().position(|c| c.name == *l.get_ref());
+                    if i.is_none() && !spec.device_sets.iter().any(|s| s.get_ref().name.get_ref() == l.get_ref()) {
+                        d.at(&l.span(), format!("analysis '{name}': no device set named '{}'", l.get_ref()));
+                    }
+                    i
+                })
+                .collect(),
+        };
+        let kind = match a.kind.get_ref().as_str() {
+            "harmonic" => {
+                if spec.load_cases.is_empty() {
+                    d.at(&a.kind.span(), format!("analysis '{name}': a harmonic analysis needs [[load_cases]]"));
+                }
+                Some(AnalysisKind::Harmonic)
+            }
+            "stability" => Some(AnalysisKind::Stability),
+            "sweep" => {
+                let range = match &a.freq_hz {
+                    Some(r) => {
+                        let v = r.get_ref();
+                        if v.len() != 2 || !v.iter().all(|x| x.is_finite() && *x >= 0.0) || v[1] <= v[0] {
+                            d.at(&r.span(), format!("analysis '{name}': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got {v:?}"));
+                            None
+                        } else {
+                            Some((v[0], v[1]))
+                        }
+                    }
+                    None => {
+                        d.at(&a.kind.span(), format!("analysis '{name}': a sweep needs freq_hz = [lo, hi]"));
+                        None
+                    }
+                };
+                let points = match &a.points {
+                    Some(p) if *p.get_ref() < 2 || *p.get_ref() > 1_000_000 => {
+                        d.at(&p.span(), format!("analysis '{name}': points must be between 2 and 1000000, got {}", p.get_ref()));
+                        None
+                    }
+                    Some(p) => Some(*p.get_ref() as usize),
+                    None => Some(400),
+                };
+                let log = a.log.unwrap_or(true);
+                if let (Some((lo, _)), true) = (range, log)
+                    && lo <= 0.0
+                {
+                    d.at(&a.freq_hz.as_ref().expect("range given").span(), format!("analysis '{name}': a log sweep needs lo > 0"));
+                }
+                let outputs = match &a.outputs {
+                    None => sensors.iter().map(|s| s.output).collect(),
+                    Some(list) => list
+                        .iter()
+                        .filter_map(|o| {
+                            let i = plant.output(o.get_ref());
+                            if i.is_none() {
+                                d.at(&o.span(), format!("analysis '{name}': no plant output named '{}'", o.get_ref()));
+                            }
+                            i
+                        })
+                        .collect(),
+                };
+                if spec.load_cases.is_empty() {
+                    d.at(&a.kind.span(), format!("analysis '{name}': a sweep needs [[load_cases]] to drive the plant"));
+                }
+                match (range, points) {
+                    (Some((lo, hi)), Some(n)) => {
+                        let omegas = (0..n)
+                            .map(|k| {
+                                let t = k as f64 / (n - 1) as f64;
+                                let f = if log && lo > 0.0 { lo * (hi / lo).powf(t) } else { lo + (hi - lo) * t };
+                                2.0 * PI * f
+                            })
+                            .collect();
+                        Some(AnalysisKind::Sweep {
+                            omegas_rad_s: omegas,
+                            outputs,
+                        })
+                    }
+                    _ => None,
+                }
+            }
+            other => {
+                d.at(
+                    &a.kind.span(),
+                    format!("analysis '{name}': unknown kind '{other}' (one of {})", ANALYSIS_KINDS.map(|k| k.0).join(", ")),
+                );
+                None
+            }
+        };
+        if let Some(kind) = kind {
+            out.push(Analysis {
+                name: name.clone(),
+                kind,
+                load_cases,
+                device_sets,
+            });
+        }
+    }
+    out
+}

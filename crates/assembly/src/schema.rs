@@ -1,0 +1,233 @@
+//! The TOML schema of a scenario, as serde structures.
+//!
+//! Every table denies unknown keys, so a misspelt key stops parsing with its line and column.
+//! Values whose place a later validation error must name are [`Spanned`]. Tagged enums are
+//! avoided on purpose: serde buffers their content and the spans would be lost. The keys and
+//! their units are documented in docs/scenario-format.md.
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A whole scenario file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Scenario name (default: the file stem); names the result folder.
+    pub name: Option<Spanned<String>>,
+    /// Free text.
+    pub description: Option<String>,
+    /// The rotor: blades and speed.
+    pub rotor: Spanned<RotorSpec>,
+    /// The nominal plant.
+    pub plant: Spanned<PlantSpec>,
+    /// Harmonic load cases.
+    #[serde(default)]
+    pub load_cases: Vec<Spanned<LoadCaseSpec>>,
+    /// Performance sensors with their weights (the objective's W, diagonal).
+    #[serde(default)]
+    pub sensors: Vec<Spanned<SensorSpec>>,
+    /// Vibration devices and occupants attached to the plant.
+    #[serde(default)]
+    pub devices: Vec<Spanned<DeviceSpec>>,
+    /// Named sets of treatment devices evaluated together (default: one set with every treatment).
+    #[serde(default)]
+    pub device_sets: Vec<Spanned<DeviceSetSpec>>,
+    /// What to compute.
+    #[serde(default)]
+    pub analyses: Vec<Spanned<AnalysisSpec>>,
+}
+
+/// `[[devices]]`: a device attached to plant channels.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceSpec {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// msa, davi, tma, live, mva, wan-schimmels, boileau-rakheja, network.
+    pub preset: Spanned<String>,
+    /// Axis of the terminals: x, y, z or a named direction (default: the preset's, `z` for
+    /// vertical devices).
+    pub axis: Option<Spanned<String>>,
+    /// One entry per terminal, in the preset's documented order.
+    pub terminals: Vec<Spanned<TerminalSpec>>,
+    /// Parameters by name (SI, the unit in the name: `beater_mass_kg`, `spring_stiffness_n_per_m`).
+    #[serde(default)]
+    pub params: toml::Table,
+    /// Occupants: a seat cushion under the body.
+    pub cushion: Option<Spanned<CushionSpec>>,
+    /// Network preset: internal DOF labels.
+    pub internal: Option<Vec<Spanned<String>>>,
+    /// Network preset: its elements.
+    pub elements: Option<Vec<Spanned<ElementSpec>>>,
+}
+
+/// Where a device terminal touches the plant.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerminalSpec {
+    /// A short label (default: the preset's).
+    pub label: Option<Spanned<String>>,
+    /// The plant output giving the terminal's absolute motion (displacement, velocity or
+    /// acceleration; converted exactly).
+    pub motion: Spanned<String>,
+    /// The plant input on which the device's force acts (a force or moment).
+    pub force: Spanned<String>,
+}
+
+/// A seat cushion between the seat and an occupant.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CushionSpec {
+    /// Cushion stiffness, N/m.
+    pub stiffness_n_per_m: Spanned<f64>,
+    /// Cushion damping, N s/m.
+    pub damping_n_s_per_m: Spanned<f64>,
+    /// Mass of the cushion's top layer, kg (default 0.5).
+    pub top_mass_kg: Option<Spanned<f64>>,
+}
+
+/// One element of a general lumped network. DOFs are named by terminal label or internal label.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementSpec {
+    /// Unique name; its parameters are `<name>.<property>`.
+    pub name: Spanned<String>,
+    /// mass, spring, damper or lever.
+    pub kind: Spanned<String>,
+    /// Mass: its DOF.
+    pub dof: Option<Spanned<String>>,
+    /// Spring, damper: the two DOFs (`"ground"` for the second end to ground).
+    pub between: Option<Spanned<Vec<String>>>,
+    /// Mass and lever: kg.
+    pub mass_kg: Option<Spanned<f64>>,
+    /// Spring: N/m.
+    pub stiffness_n_per_m: Option<Spanned<f64>>,
+    /// Spring: structural loss factor η (k(1 + jη)).
+    pub loss_factor: Option<Spanned<f64>>,
+    /// Spring or damper: viscous damping, N s/m.
+    pub damping_n_s_per_m: Option<Spanned<f64>>,
+    /// Lever: the mass moves as Σ aᵢ x_i: `{ dof = coefficient, … }`.
+    pub coefficients: Option<Spanned<toml::Table>>,
+}
+
+/// `[[device_sets]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceSetSpec {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Treatment devices in the set (fixtures are always present).
+    pub devices: Vec<Spanned<String>>,
+}
+
+/// `[rotor]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorSpec {
+    /// Number of blades N_b (at least 2).
+    pub blades: Spanned<i64>,
+    /// Rotor speed, rpm (give this or `omega_rad_s`).
+    pub rpm: Option<Spanned<f64>>,
+    /// Rotor speed Ω, rad/s (give this or `rpm`).
+    pub omega_rad_s: Option<Spanned<f64>>,
+}
+
+/// `[plant]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// `"state-space"`.
+    pub kind: Spanned<String>,
+    /// A (n×n): `file.mtx` or `file.op4:NAME`, relative to the scenario file.
+    pub a: Option<Spanned<String>>,
+    /// B (n×m).
+    pub b: Option<Spanned<String>>,
+    /// C (p×n).
+    pub c: Option<Spanned<String>>,
+    /// D (p×m); zero when omitted.
+    pub d: Option<Spanned<String>>,
+    /// A MATLAB v5 .mat file with variables A, B, C and (optionally) D, instead of a … d.
+    pub mat: Option<Spanned<String>>,
+    /// Input channels, in the column order of B.
+    pub inputs: Option<Vec<Spanned<ChannelSpec>>>,
+    /// Output channels, in the row order of C.
+    pub outputs: Option<Vec<Spanned<ChannelSpec>>>,
+    /// A CSV file `name,quantity[,axis]` with the input channels (instead of `inputs`).
+    pub inputs_file: Option<Spanned<String>>,
+    /// A CSV file `name,quantity[,axis]` with the output channels (instead of `outputs`).
+    pub outputs_file: Option<Spanned<String>>,
+    /// Poles below this natural frequency (Hz) are rigid-body poles (default 0.01 Hz).
+    pub rigid_body_threshold_hz: Option<Spanned<f64>>,
+}
+
+/// One channel of a state-space plant.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelSpec {
+    /// Unique name (`hub.fz`, `ckpt1.az`).
+    pub name: Spanned<String>,
+    /// force, moment, displacement, velocity, acceleration, rotation, angular_velocity,
+    /// angular_acceleration or signal.
+    pub quantity: Spanned<String>,
+    /// Direction: x, y, z or a named direction (default: the last letter of the name's last
+    /// segment when it is x, y or z).
+    pub axis: Option<Spanned<String>>,
+}
+
+/// `[[load_cases]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadCaseSpec {
+    /// Unique name.
+    pub name: Spanned<String>,
+    /// Load frequency as a multiple of the rotor speed (default: N_b, the blade-passage frequency).
+    pub per_rev: Option<Spanned<f64>>,
+    /// Load frequency, Hz (instead of `per_rev`).
+    pub freq_hz: Option<Spanned<f64>>,
+    /// The harmonic forces and moments.
+    pub forces: Vec<Spanned<ForceSpec>>,
+}
+
+/// One harmonic force or moment of a load case: `Re(A e^{jφ} e^{jωt})`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSpec {
+    /// Input channel (a force or moment).
+    pub channel: Spanned<String>,
+    /// Peak amplitude, N or N·m.
+    pub amplitude: Spanned<f64>,
+    /// Phase, degrees (default 0).
+    pub phase_deg: Option<Spanned<f64>>,
+}
+
+/// `[[sensors]]`: a performance sensor and its weight.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Output channel.
+    pub channel: Spanned<String>,
+    /// Weight in J = Σ wᵢ|zᵢ|², in 1/(unit of the channel)² (default 1).
+    pub weight: Option<Spanned<f64>>,
+}
+
+/// `[[analyses]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    /// Unique name; names the CSV file.
+    pub name: Spanned<String>,
+    /// `harmonic`, `sweep` or `stability`.
+    pub kind: Spanned<String>,
+    /// Load cases to run (default: all).
+    pub load_cases: Option<Vec<Spanned<String>>>,
+    /// Device sets to compare with the nominal plant (default: all).
+    pub device_sets: Option<Vec<Spanned<String>>>,
+    /// Sweep: the frequency range `[lo, hi]`, Hz.
+    pub freq_hz: Option<Spanned<Vec<f64>>>,
+    /// Sweep: number of frequencies (default 400).
+    pub points: Option<Spanned<i64>>,
+    /// Sweep: log spacing (default true).
+    pub log: Option<bool>,
+    /// Sweep: output channels to record (default: the sensors, or every output).
+    pub outputs: Option<Vec<Spanned<String>>>,
+}
