@@ -4,7 +4,9 @@
 //! errors. Every command validates its whole input before it writes anything, and writes its
 //! outputs through a temporary file that is renamed into place only on success.
 
+mod cb;
 mod frf;
+mod modes;
 mod output;
 mod run;
 
@@ -23,6 +25,10 @@ struct Cli {
 enum Command {
     /// Frequency response of a state-space plant given as Matrix Market files.
     Frf(frf::FrfArgs),
+    /// Craig–Bampton reduction of K and M (Matrix Market or OP4) to a boundary DOF set.
+    Cb(cb::CbArgs),
+    /// Normal modes of a TOML structure, full and Craig–Bampton reduced (convergence table).
+    Modes(modes::ModesArgs),
     /// Run a TOML scenario and write its results (summary.json, one CSV per analysis).
     Run(run::RunArgs),
     /// Validate a TOML scenario without running it.
@@ -35,6 +41,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Frf(args) => frf::run(&args),
+        Command::Cb(args) => cb::run(&args),
+        Command::Modes(args) => modes::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Check(args) => run::check(&args),
         Command::List => run::list(),

@@ -35,7 +35,8 @@ pub struct CheckArgs {
 }
 
 fn load(path: &Path) -> Result<Model> {
-    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     load_scenario(path, &text).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
@@ -74,7 +75,10 @@ pub fn list() -> Result<()> {
 fn replace_folder(tmp: &Path, dest: &Path, force: bool) -> Result<()> {
     if dest.exists() {
         if !dest.is_dir() {
-            bail!("{} exists and is not a folder; not replaced", dest.display());
+            bail!(
+                "{} exists and is not a folder; not replaced",
+                dest.display()
+            );
         }
         if !force && !dest.join(MARKER).is_file() {
             bail!(
@@ -84,18 +88,24 @@ fn replace_folder(tmp: &Path, dest: &Path, force: bool) -> Result<()> {
         }
         let old = dest.with_file_name(format!(
             ".{}.rotorvib-old-{}",
-            dest.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+            dest.file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             std::process::id()
         ));
-        fs::rename(dest, &old).with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
+        fs::rename(dest, &old)
+            .with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
         if let Err(e) = fs::rename(tmp, dest) {
             // Put the previous results back.
             let _ = fs::rename(&old, dest);
-            return Err(e).with_context(|| format!("cannot move the results into {}", dest.display()));
+            return Err(e)
+                .with_context(|| format!("cannot move the results into {}", dest.display()));
         }
-        fs::remove_dir_all(&old).with_context(|| format!("cannot remove the previous results {}", old.display()))?;
+        fs::remove_dir_all(&old)
+            .with_context(|| format!("cannot remove the previous results {}", old.display()))?;
     } else {
-        fs::rename(tmp, dest).with_context(|| format!("cannot move the results into {}", dest.display()))?;
+        fs::rename(tmp, dest)
+            .with_context(|| format!("cannot move the results into {}", dest.display()))?;
     }
     Ok(())
 }
@@ -118,7 +128,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
-    let dest = args.out.clone().unwrap_or_else(|| Path::new("results").join(&model.name));
+    let dest = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(&model.name));
     if dest.exists() && !args.force && !dest.join(MARKER).is_file() {
         bail!(
             "{} exists and is not a rotorvib result folder (no {MARKER}); not touched (use --force to replace it)",
@@ -133,11 +146,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .build()
         .context("cannot start the thread pool")?;
     let opts = RunOptions {
-        parallelism: if threads == 1 { Parallelism::Sequential } else { Parallelism::Rayon },
+        parallelism: if threads == 1 {
+            Parallelism::Sequential
+        } else {
+            Parallelism::Rayon
+        },
     };
-    let output = pool.install(|| run_model(&model, &opts)).map_err(|e| anyhow::anyhow!("{}: {e}", args.scenario.display()))?;
+    let output = pool
+        .install(|| run_model(&model, &opts))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.scenario.display()))?;
 
-    let parent = dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = dest
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
     let tmp = TempDir(parent.join(format!(
         ".{}.rotorvib-tmp-{}",
@@ -148,14 +170,19 @@ pub fn run(args: &RunArgs) -> Result<()> {
         fs::remove_dir_all(&tmp.0).ok();
     }
     fs::create_dir_all(&tmp.0).with_context(|| format!("cannot create {}", tmp.0.display()))?;
-    let json = serde_json::to_string_pretty(&output.summary).context("cannot serialise the summary")?;
+    let json =
+        serde_json::to_string_pretty(&output.summary).context("cannot serialise the summary")?;
     fs::write(tmp.0.join("summary.json"), json + "\n").context("cannot write summary.json")?;
     for (name, table) in &output.tables {
         rotorvib_io::write_csv(tmp.0.join(name), table)?;
     }
     fs::write(
         tmp.0.join(MARKER),
-        format!("rotorvib {} results of scenario '{}'\n", env!("CARGO_PKG_VERSION"), model.name),
+        format!(
+            "rotorvib {} results of scenario '{}'\n",
+            env!("CARGO_PKG_VERSION"),
+            model.name
+        ),
     )
     .context("cannot write the result marker")?;
     replace_folder(&tmp.0, &dest, args.force)?;

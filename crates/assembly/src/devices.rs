@@ -4,8 +4,9 @@
 //! run or tuning study builds its own mutable device instances.
 
 use rotorvib_devices::{
-    Davi, DaviConfig, Device, DeviceError, Element, Elastomer, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig, Msa,
-    MsaConfig, Network, PortLiquid, Role, SpringProps, Terminal, TerminalAxis, Tma, TmaConfig,
+    Davi, DaviConfig, Device, DeviceError, Elastomer, Element, IsotropicMva, IsotropicMvaConfig,
+    Live, LiveConfig, Msa, MsaConfig, Network, PortLiquid, Role, SpringProps, Terminal,
+    TerminalAxis, Tma, TmaConfig,
 };
 use rotorvib_human::{CushionConfig, HumanError, SeatedOccupant, boileau_rakheja, wan_schimmels};
 use thiserror::Error;
@@ -39,14 +40,38 @@ pub enum RecipeError {
 
 /// The presets a scenario may name, with their terminals and parameters (for `rotorvib list`).
 pub const PRESETS: [(&str, &str); 8] = [
-    ("msa", "mass-spring absorber across a strut; terminals [end1, end2]; beater_mass_kg, spring_stiffness_n_per_m, spring_damping_n_s_per_m, spring_loss_factor"),
-    ("davi", "dynamic antiresonant vibration isolator; terminals [seat, floor]; beater_mass_kg, lever_ratio (the seat spring is in the plant)"),
-    ("tma", "damped tuned-mass absorber; terminal [attachment]; mass_kg, stiffness_n_per_m, damping_n_s_per_m, loss_factor"),
-    ("live", "liquid inertia vibration eliminator; terminals [seat, floor] as the DAVI; port_liquid_mass_kg, area_ratio"),
-    ("mva", "isotropic mast vibration absorber; terminals [hub_x, hub_y]; mass_kg, stiffness_n_per_m, damping_n_s_per_m (rotating); rotor speed from [rotor]"),
-    ("wan-schimmels", "seated occupant (fixture), 4 DOF; terminal [seat]; internal outputs pelvis, viscera, chest, head; optional cushion"),
-    ("boileau-rakheja", "seated occupant (fixture), 4 DOF; terminal [seat]; optional cushion"),
-    ("network", "a general lumped network: internal = [labels], elements = [{ name, kind = mass|spring|damper|lever, … }]; role in params.fixture = 1 for a fixture"),
+    (
+        "msa",
+        "mass-spring absorber across a strut; terminals [end1, end2]; beater_mass_kg, spring_stiffness_n_per_m, spring_damping_n_s_per_m, spring_loss_factor",
+    ),
+    (
+        "davi",
+        "dynamic antiresonant vibration isolator; terminals [seat, floor]; beater_mass_kg, lever_ratio (the seat spring is in the plant)",
+    ),
+    (
+        "tma",
+        "damped tuned-mass absorber; terminal [attachment]; mass_kg, stiffness_n_per_m, damping_n_s_per_m, loss_factor",
+    ),
+    (
+        "live",
+        "liquid inertia vibration eliminator; terminals [seat, floor] as the DAVI; port_liquid_mass_kg, area_ratio",
+    ),
+    (
+        "mva",
+        "isotropic mast vibration absorber; terminals [hub_x, hub_y]; mass_kg, stiffness_n_per_m, damping_n_s_per_m (rotating); rotor speed from [rotor]",
+    ),
+    (
+        "wan-schimmels",
+        "seated occupant (fixture), 4 DOF; terminal [seat]; internal outputs pelvis, viscera, chest, head; optional cushion",
+    ),
+    (
+        "boileau-rakheja",
+        "seated occupant (fixture), 4 DOF; terminal [seat]; optional cushion",
+    ),
+    (
+        "network",
+        "a general lumped network: internal = [labels], elements = [{ name, kind = mass|spring|damper|lever, … }]; role in params.fixture = 1 for a fixture",
+    ),
 ];
 
 /// How to build one device, and where it is attached.
@@ -79,7 +104,11 @@ fn need(params: &[(String, f64)], preset: &str, key: &str) -> Result<f64, Recipe
     })
 }
 
-fn spring(params: &[(String, f64)], preset: &str, prefix: &str) -> Result<SpringProps, RecipeError> {
+fn spring(
+    params: &[(String, f64)],
+    preset: &str,
+    prefix: &str,
+) -> Result<SpringProps, RecipeError> {
     let k = need(params, preset, &format!("{prefix}stiffness_n_per_m"))?;
     let mut s = SpringProps::elastic(k);
     if let Some(eta) = param(params, &format!("{prefix}loss_factor")) {
@@ -133,8 +162,15 @@ impl DeviceRecipe {
             "boileau-rakheja" => Box::new(SeatedOccupant::new(&boileau_rakheja(), self.cushion)?),
             "network" => {
                 let (terms, internal, elements) = self.network.clone().unwrap_or_default();
-                let role = if param(p, "fixture").unwrap_or(0.0) != 0.0 { Role::Fixture } else { Role::Treatment };
-                let terminals = terms.into_iter().map(|l| Terminal::new(l, self.axis.clone())).collect();
+                let role = if param(p, "fixture").unwrap_or(0.0) != 0.0 {
+                    Role::Fixture
+                } else {
+                    Role::Treatment
+                };
+                let terminals = terms
+                    .into_iter()
+                    .map(|l| Terminal::new(l, self.axis.clone()))
+                    .collect();
                 let net = Network::new(terminals, internal, role, elements)?;
                 let names: Vec<String> = net.parameters().iter().map(|q| q.name.clone()).collect();
                 let refs: Vec<&str> = names.iter().map(String::as_str).collect();

@@ -40,7 +40,10 @@ impl LineIndex {
         };
         let start = self.starts[line];
         let col = self.text[start..offset].chars().count() + 1;
-        Place { line: line + 1, col }
+        Place {
+            line: line + 1,
+            col,
+        }
     }
 
     /// The place of the start of a span.
@@ -100,7 +103,12 @@ impl Diagnostics {
 
     /// The problems, in file order (general ones last).
     pub fn into_items(mut self) -> Vec<Diagnostic> {
-        self.items.sort_by_key(|d| d.place.unwrap_or(Place { line: usize::MAX, col: 0 }));
+        self.items.sort_by_key(|d| {
+            d.place.unwrap_or(Place {
+                line: usize::MAX,
+                col: 0,
+            })
+        });
         self.items
     }
 
@@ -120,7 +128,13 @@ pub fn format_diagnostics(file: &Path, items: &[Diagnostic]) -> String {
     let mut out = String::new();
     for d in items {
         match d.place {
-            Some(p) => out.push_str(&format!("{}:{}:{}: {}\n", file.display(), p.line, p.col, d.message)),
+            Some(p) => out.push_str(&format!(
+                "{}:{}:{}: {}\n",
+                file.display(),
+                p.line,
+                p.col,
+                d.message
+            )),
             None => out.push_str(&format!("{}: {}\n", file.display(), d.message)),
         }
     }

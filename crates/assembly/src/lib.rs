@@ -8,8 +8,9 @@
 //! - [`devices`]: device recipes from `[[devices]]`, built fresh for every run;
 //! - [`loops`]: device loops closed on the nominal plant, in the frequency domain and, for the
 //!   poles, in state space from the devices' realizations;
-//! - [`run`]: the analyses, returning `summary.json` and one table per analysis;
+//! - [`mod@run`]: the analyses, returning `summary.json` and one table per analysis;
 //! - [`tuning`]: tuning device parameters on cached plant blocks;
+//! - [`structure`]: the TOML schema of finite-element structures.
 //!
 //! This crate is the only one that knows TOML. It reads model files through `rotorvib-io` and
 //! writes nothing: the binary writes the results.
@@ -21,7 +22,11 @@ pub mod loops;
 pub mod model;
 pub mod run;
 pub mod schema;
+pub mod structure;
 pub mod tuning;
 
-pub use model::{ANALYSIS_KINDS, Analysis, AnalysisKind, LoadCase, Model, Rotor, ScenarioError, Sensor, load_scenario};
+pub use model::{
+    ANALYSIS_KINDS, Analysis, AnalysisKind, LoadCase, Model, Rotor, ScenarioError, Sensor,
+    load_scenario,
+};
 pub use run::{RunError, RunOptions, RunOutput, Summary, run};

@@ -9,7 +9,9 @@
 use crate::model::Model;
 use faer::{Mat, c64};
 use rotorvib_devices::Device;
-use rotorvib_ss::{FeedbackSign, FrequencyResponse, LoopBlocks, Quantity, SsError, StateSpace, feedback};
+use rotorvib_ss::{
+    FeedbackSign, FrequencyResponse, LoopBlocks, Quantity, SsError, StateSpace, feedback,
+};
 use thiserror::Error;
 
 /// A loop that cannot be closed.
@@ -77,7 +79,9 @@ impl Layout {
 /// The displacement-like quantity of a motion quantity's family.
 fn displacement_of(q: Quantity) -> Quantity {
     match q {
-        Quantity::Rotation | Quantity::AngularVelocity | Quantity::AngularAcceleration => Quantity::Rotation,
+        Quantity::Rotation | Quantity::AngularVelocity | Quantity::AngularAcceleration => {
+            Quantity::Rotation
+        }
         _ => Quantity::Displacement,
     }
 }
@@ -110,10 +114,12 @@ pub fn k_total(
             .find(|(i, _)| i == di)
             .map(|(_, d)| *d)
             .expect("every device of the layout is built");
-        let kd = dev.dynamic_stiffness(omega_rad_s).map_err(|e| LoopError::Device {
-            device: model.devices[*di].recipe.name.clone(),
-            reason: e.to_string(),
-        })?;
+        let kd = dev
+            .dynamic_stiffness(omega_rad_s)
+            .map_err(|e| LoopError::Device {
+                device: model.devices[*di].recipe.name.clone(),
+                reason: e.to_string(),
+            })?;
         for (a, &ua) in tu.iter().enumerate() {
             for (b, &yb) in ty.iter().enumerate() {
                 k[(ua, yb)] += kd[(a, b)] * conv[yb];
@@ -139,7 +145,12 @@ impl ClosedLoop {
     ///
     /// # Errors
     /// [`LoopError::Plant`] for an index out of range (a programming error upstream).
-    pub fn new(model: &Model, frf: &FrequencyResponse, members: &[usize], z_outputs: &[usize]) -> Result<Self, LoopError> {
+    pub fn new(
+        model: &Model,
+        frf: &FrequencyResponse,
+        members: &[usize],
+        z_outputs: &[usize],
+    ) -> Result<Self, LoopError> {
         let layout = Layout::new(model, members);
         let m = model.plant.n_inputs();
         let outputs: Vec<usize> = z_outputs.iter().chain(&layout.y_outputs).copied().collect();
@@ -175,7 +186,13 @@ impl ClosedLoop {
     ///
     /// # Errors
     /// [`LoopError::Plant`] at ω = 0 for a derivative channel.
-    pub fn terminal_displacements(&self, model: &Model, di: usize, y: &[c64], omega_rad_s: f64) -> Result<Vec<c64>, LoopError> {
+    pub fn terminal_displacements(
+        &self,
+        model: &Model,
+        di: usize,
+        y: &[c64],
+        omega_rad_s: f64,
+    ) -> Result<Vec<c64>, LoopError> {
         let (_, ty, _) = self
             .layout
             .terminals
@@ -238,8 +255,16 @@ pub fn closed_loop_poles(
     let b = plant.b();
     let row = |o: usize| -> Vec<f64> { (0..n).map(|j| plant.c()[(o, j)]).collect() };
     let drow = |o: usize| -> Vec<f64> { (0..m).map(|j| plant.d()[(o, j)]).collect() };
-    let times_a = |r: &[f64]| -> Vec<f64> { (0..n).map(|j| (0..n).map(|l| r[l] * a[(l, j)]).sum()).collect() };
-    let times_b = |r: &[f64]| -> Vec<f64> { (0..m).map(|j| (0..n).map(|l| r[l] * b[(l, j)]).sum()).collect() };
+    let times_a = |r: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| (0..n).map(|l| r[l] * a[(l, j)]).sum())
+            .collect()
+    };
+    let times_b = |r: &[f64]| -> Vec<f64> {
+        (0..m)
+            .map(|j| (0..n).map(|l| r[l] * b[(l, j)]).sum())
+            .collect()
+    };
     let pad = |r: Vec<f64>| -> Vec<f64> {
         let mut v = r;
         v.resize(na, 0.0);
@@ -270,7 +295,9 @@ pub fn closed_loop_poles(
         let entry = match k {
             0 => {
                 if scale(&d0) > 0.0 {
-                    return Err(LoopError::Realization(format!("displacement channel '{name}' has a direct feedthrough")));
+                    return Err(LoopError::Realization(format!(
+                        "displacement channel '{name}' has a direct feedthrough"
+                    )));
                 }
                 let ca = times_a(&c0);
                 let cb = times_b(&c0);
@@ -286,7 +313,9 @@ pub fn closed_loop_poles(
             }
             1 => {
                 if scale(&d0) > 0.0 {
-                    return Err(LoopError::Realization(format!("velocity channel '{name}' has a direct feedthrough")));
+                    return Err(LoopError::Realization(format!(
+                        "velocity channel '{name}' has a direct feedthrough"
+                    )));
                 }
                 // ξ̇ = v.
                 for j in 0..n {
@@ -323,19 +352,26 @@ pub fn closed_loop_poles(
     let mut equivalent = false;
     let mut blocks = Vec::new();
     for (di, ty, tu) in &layout.terminals {
-        let dev = devices.iter().find(|(i, _)| i == di).map(|(_, d)| *d).expect("built");
+        let dev = devices
+            .iter()
+            .find(|(i, _)| i == di)
+            .map(|(_, d)| *d)
+            .expect("built");
         let r = match dev.realization() {
             Ok(r) => r,
             Err(_) => {
                 equivalent = true;
                 dev.realization_at(omega_rad_s).map_err(|e| {
-                    LoopError::Realization(format!("device '{}': {e}", model.devices[*di].recipe.name))
+                    LoopError::Realization(format!(
+                        "device '{}': {e}",
+                        model.devices[*di].recipe.name
+                    ))
                 })?
             }
         };
-        let ss = r
-            .state_space()
-            .map_err(|e| LoopError::Realization(format!("device '{}': {e}", model.devices[*di].recipe.name)))?;
+        let ss = r.state_space().map_err(|e| {
+            LoopError::Realization(format!("device '{}': {e}", model.devices[*di].recipe.name))
+        })?;
         blocks.push((ss, ty.clone(), tu.clone()));
     }
     let nd: usize = blocks.iter().map(|(s, _, _)| s.n_states()).sum();

@@ -6,9 +6,9 @@
 use crate::devices::{DeviceRecipe, PRESETS};
 use crate::diag::{Diagnostic, Diagnostics, format_diagnostics};
 use crate::schema::{AnalysisSpec, ChannelSpec, DeviceSpec, PlantSpec, ScenarioSpec};
+use faer::{Mat, c64};
 use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
 use rotorvib_human::CushionConfig;
-use faer::{Mat, c64};
 use rotorvib_io::Matrix;
 use rotorvib_ss::{Channel, Quantity, StateSpace};
 use std::collections::HashSet;
@@ -92,6 +92,28 @@ pub enum AnalysisKind {
     },
     /// Poles, damping and the stability verdict.
     Stability,
+    /// Tuning of device parameters on J (the tuned values carry over to later analyses).
+    Tune(TuneSpec),
+    /// J and PI over a rotor-speed band: the load frequency moves with Ω.
+    Rpm {
+        /// Half-width of the band, fraction of Ω₀.
+        halfwidth: f64,
+        /// Number of rotor speeds.
+        samples: usize,
+    },
+}
+
+/// A tuning study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneSpec {
+    /// The device set (index into [`Model::device_sets`]).
+    pub set: usize,
+    /// Variables: (device index, parameter, lower, upper, start, logarithmic).
+    pub variables: Vec<(usize, String, f64, f64, Option<f64>, bool)>,
+    /// Robust over rotor speed: (half-width as a fraction of Ω₀, samples, worst case or mean).
+    pub robust: Option<(f64, usize, bool)>,
+    /// Multi-start points.
+    pub starts: usize,
 }
 
 impl AnalysisKind {
@@ -101,6 +123,9 @@ impl AnalysisKind {
             AnalysisKind::Harmonic => "harmonic",
             AnalysisKind::Sweep { .. } => "sweep",
             AnalysisKind::Stability => "stability",
+            AnalysisKind::Tune(t) if t.robust.is_some() => "robust-tune",
+            AnalysisKind::Tune(_) => "tune",
+            AnalysisKind::Rpm { .. } => "rpm",
         }
     }
 }
@@ -168,15 +193,38 @@ pub struct Model {
 impl Model {
     /// Indices of the fixture devices (present in every configuration).
     pub fn fixtures(&self) -> Vec<usize> {
-        (0..self.devices.len()).filter(|&i| self.devices[i].role == Role::Fixture).collect()
+        (0..self.devices.len())
+            .filter(|&i| self.devices[i].role == Role::Fixture)
+            .collect()
     }
 }
 
 /// The analysis kinds a scenario may name, with their keys (for `rotorvib list`).
-pub const ANALYSIS_KINDS: [(&str, &str); 3] = [
-    ("harmonic", "response at each load case's frequency (N_b/rev by default) at every sensor; keys: load_cases"),
-    ("sweep", "response over a band; keys: freq_hz = [lo, hi] (Hz), points (400), log (true), outputs, load_cases"),
-    ("stability", "poles, natural frequencies, damping ratios and the verdict (rigid-body poles apart)"),
+pub const ANALYSIS_KINDS: [(&str, &str); 6] = [
+    (
+        "tune",
+        "tune device parameters on J at the load frequency; keys: device_set, tune = [{ device, parameter, lower, upper, start, scale }], load_cases, starts",
+    ),
+    (
+        "robust-tune",
+        "tune on the worst case (or mean) of J over Ω₀(1 ± δ); keys: as tune, plus speed_band_percent (5), samples (11), statistic (worst|mean)",
+    ),
+    (
+        "rpm",
+        "J and PI of every device set over a rotor-speed band; keys: speed_band_percent (5), samples (11), load_cases",
+    ),
+    (
+        "harmonic",
+        "response at each load case's frequency (N_b/rev by default) at every sensor; keys: load_cases",
+    ),
+    (
+        "sweep",
+        "response over a band; keys: freq_hz = [lo, hi] (Hz), points (400), log (true), outputs, load_cases",
+    ),
+    (
+        "stability",
+        "poles, natural frequencies, damping ratios and the verdict (rigid-body poles apart)",
+    ),
 ];
 
 /// Parses and validates a scenario. `file` names the scenario in messages and anchors relative
@@ -202,9 +250,15 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         .name
         .as_ref()
         .map(|n| n.get_ref().clone())
-        .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into()));
+        .unwrap_or_else(|| {
+            file.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into())
+        });
     if let Some(n) = &spec.name
-        && (n.get_ref().is_empty() || n.get_ref().contains(['/', '\\']) || n.get_ref().starts_with('.'))
+        && (n.get_ref().is_empty()
+            || n.get_ref().contains(['/', '\\'])
+            || n.get_ref().starts_with('.'))
     {
         d.at(
             &n.span(),
@@ -220,7 +274,15 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
     let sensors = validate_sensors(&spec, &built.channels, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
     let device_sets = validate_device_sets(&spec, &devices, &mut d);
-    let analyses = validate_analyses(&spec, &built.channels, &load_cases, &sensors, &device_sets, &mut d);
+    let analyses = validate_analyses(
+        &spec,
+        &built.channels,
+        &load_cases,
+        &sensors,
+        &device_sets,
+        &devices,
+        &mut d,
+    );
     let (Some(plant), true) = (built.plant, d.is_empty()) else {
         return Err(ScenarioError::Invalid {
             file: file.to_path_buf(),
@@ -251,7 +313,12 @@ fn parse_axis(s: &str) -> TerminalAxis {
     }
 }
 
-fn table_numbers(t: &toml::Table, what: &str, span: &std::ops::Range<usize>, d: &mut Diagnostics) -> Vec<(String, f64)> {
+fn table_numbers(
+    t: &toml::Table,
+    what: &str,
+    span: &std::ops::Range<usize>,
+    d: &mut Diagnostics,
+) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     for (k, v) in t {
         let x = match v {
@@ -267,18 +334,39 @@ fn table_numbers(t: &toml::Table, what: &str, span: &std::ops::Range<usize>, d: 
     out
 }
 
-fn network_of(dv: &DeviceSpec, labels: &[String], d: &mut Diagnostics) -> Option<(Vec<String>, Vec<String>, Vec<Element>)> {
+fn network_of(
+    dv: &DeviceSpec,
+    labels: &[String],
+    d: &mut Diagnostics,
+) -> Option<(Vec<String>, Vec<String>, Vec<Element>)> {
     let name = dv.name.get_ref();
-    let internal: Vec<String> = dv.internal.as_ref().map(|v| v.iter().map(|s| s.get_ref().clone()).collect()).unwrap_or_default();
-    let all: Vec<String> = labels.iter().cloned().chain(internal.iter().cloned()).collect();
+    let internal: Vec<String> = dv
+        .internal
+        .as_ref()
+        .map(|v| v.iter().map(|s| s.get_ref().clone()).collect())
+        .unwrap_or_default();
+    let all: Vec<String> = labels
+        .iter()
+        .cloned()
+        .chain(internal.iter().cloned())
+        .collect();
     let Some(elements) = &dv.elements else {
-        d.at(&dv.preset.span(), format!("device '{name}': a network needs elements = [...]"));
+        d.at(
+            &dv.preset.span(),
+            format!("device '{name}': a network needs elements = [...]"),
+        );
         return None;
     };
     let dof = |s: &str, span: &std::ops::Range<usize>, d: &mut Diagnostics| -> Option<usize> {
         let i = all.iter().position(|l| l == s);
         if i.is_none() {
-            d.at(span, format!("device '{name}': no DOF named '{s}' (DOFs: {})", all.join(", ")));
+            d.at(
+                span,
+                format!(
+                    "device '{name}': no DOF named '{s}' (DOFs: {})",
+                    all.join(", ")
+                ),
+            );
         }
         i
     };
@@ -350,7 +438,12 @@ fn network_of(dv: &DeviceSpec, labels: &[String], d: &mut Diagnostics) -> Option
     Some((labels.to_vec(), internal, out))
 }
 
-fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor>, d: &mut Diagnostics) -> Vec<ScenarioDevice> {
+fn validate_devices(
+    spec: &ScenarioSpec,
+    ch: &PlantChannels,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<ScenarioDevice> {
     let mut out = Vec::new();
     let mut names = HashSet::new();
     for dv in &spec.devices {
@@ -362,10 +455,22 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
         }
         let preset = dv.preset.get_ref().clone();
         if !PRESETS.iter().any(|p| p.0 == preset) {
-            d.at(&dv.preset.span(), format!("device '{name}': unknown preset '{preset}' (one of {})", PRESETS.map(|p| p.0).join(", ")));
+            d.at(
+                &dv.preset.span(),
+                format!(
+                    "device '{name}': unknown preset '{preset}' (one of {})",
+                    PRESETS.map(|p| p.0).join(", ")
+                ),
+            );
             continue;
         }
-        let axis = parse_axis(dv.axis.as_ref().map_or(if preset == "msa" { "strut" } else { "z" }, |a| a.get_ref().as_str()));
+        let axis = parse_axis(
+            dv.axis
+                .as_ref()
+                .map_or(if preset == "msa" { "strut" } else { "z" }, |a| {
+                    a.get_ref().as_str()
+                }),
+        );
         let params = table_numbers(&dv.params, &format!("device '{name}': params"), &span, d);
         let cushion = dv.cushion.as_ref().map(|c| {
             let c = c.get_ref();
@@ -376,13 +481,20 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
             }
         });
         if cushion.is_some() && !matches!(preset.as_str(), "wan-schimmels" | "boileau-rakheja") {
-            d.at(&dv.name.span(), format!("device '{name}': a cushion belongs to an occupant preset"));
+            d.at(
+                &dv.name.span(),
+                format!("device '{name}': a cushion belongs to an occupant preset"),
+            );
         }
         let mut ties = Vec::new();
         let mut labels = Vec::new();
         for (k, t) in dv.terminals.iter().enumerate() {
             let t = t.get_ref();
-            labels.push(t.label.as_ref().map_or(format!("t{}", k + 1), |l| l.get_ref().clone()));
+            labels.push(
+                t.label
+                    .as_ref()
+                    .map_or(format!("t{}", k + 1), |l| l.get_ref().clone()),
+            );
             let mo = ch.output(t.motion.get_ref());
             match mo {
                 None => d.at(&t.motion.span(), format!("device '{name}': no plant output named '{}'", t.motion.get_ref())),
@@ -394,10 +506,20 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
             }
             let fi = ch.input(t.force.get_ref());
             match fi {
-                None => d.at(&t.force.span(), format!("device '{name}': no plant input named '{}'", t.force.get_ref())),
+                None => d.at(
+                    &t.force.span(),
+                    format!(
+                        "device '{name}': no plant input named '{}'",
+                        t.force.get_ref()
+                    ),
+                ),
                 Some(i) if !ch.inputs[i].quantity.is_load() => d.at(
                     &t.force.span(),
-                    format!("device '{name}': input '{}' carries {}, not a force or moment", t.force.get_ref(), ch.inputs[i].quantity),
+                    format!(
+                        "device '{name}': input '{}' carries {}, not a force or moment",
+                        t.force.get_ref(),
+                        ch.inputs[i].quantity
+                    ),
                 ),
                 _ => {}
             }
@@ -405,7 +527,11 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
                 ties.push((a, b));
             }
         }
-        let network = if preset == "network" { network_of(dv, &labels, d) } else { None };
+        let network = if preset == "network" {
+            network_of(dv, &labels, d)
+        } else {
+            None
+        };
         let recipe = DeviceRecipe {
             name: name.clone(),
             preset: preset.clone(),
@@ -424,7 +550,11 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
                         &dv.name.span(),
                         format!(
                             "device '{name}': the {preset} preset has {n} terminals ({}), {} given",
-                            dev.terminals().iter().map(|t| t.label.clone()).collect::<Vec<_>>().join(", "),
+                            dev.terminals()
+                                .iter()
+                                .map(|t| t.label.clone())
+                                .collect::<Vec<_>>()
+                                .join(", "),
                             dv.terminals.len()
                         ),
                     );
@@ -442,14 +572,21 @@ fn validate_devices(spec: &ScenarioSpec, ch: &PlantChannels, rotor: Option<Rotor
     out
 }
 
-fn validate_device_sets(spec: &ScenarioSpec, devices: &[ScenarioDevice], d: &mut Diagnostics) -> Vec<DeviceSet> {
+fn validate_device_sets(
+    spec: &ScenarioSpec,
+    devices: &[ScenarioDevice],
+    d: &mut Diagnostics,
+) -> Vec<DeviceSet> {
     let mut out = Vec::new();
     let mut names = HashSet::new();
     for s in &spec.device_sets {
         let s = s.get_ref();
         let name = s.name.get_ref().clone();
         if !names.insert(name.clone()) {
-            d.at(&s.name.span(), format!("device set '{name}' is defined twice"));
+            d.at(
+                &s.name.span(),
+                format!("device set '{name}' is defined twice"),
+            );
         }
         let mut members = Vec::new();
         for m in &s.devices {
@@ -469,7 +606,9 @@ fn validate_device_sets(spec: &ScenarioSpec, devices: &[ScenarioDevice], d: &mut
         out.push(DeviceSet { name, members });
     }
     if spec.device_sets.is_empty() {
-        let treatments: Vec<usize> = (0..devices.len()).filter(|&i| devices[i].role == Role::Treatment).collect();
+        let treatments: Vec<usize> = (0..devices.len())
+            .filter(|&i| devices[i].role == Role::Treatment)
+            .collect();
         if !treatments.is_empty() {
             out.push(DeviceSet {
                 name: "all-treatments".into(),
@@ -485,7 +624,10 @@ fn positive_finite(d: &mut Diagnostics, v: &Spanned<f64>, what: &str) -> Option<
     if x.is_finite() && x > 0.0 {
         Some(x)
     } else {
-        d.at(&v.span(), format!("{what} must be a positive finite number, got {x}"));
+        d.at(
+            &v.span(),
+            format!("{what} must be a positive finite number, got {x}"),
+        );
         None
     }
 }
@@ -494,7 +636,10 @@ fn validate_rotor(spec: &ScenarioSpec, d: &mut Diagnostics) -> Option<Rotor> {
     let r = spec.rotor.get_ref();
     let blades = *r.blades.get_ref();
     let blades_ok = if !(2..=64).contains(&blades) {
-        d.at(&r.blades.span(), format!("rotor.blades is {blades}: a rotor has 2 to 64 blades"));
+        d.at(
+            &r.blades.span(),
+            format!("rotor.blades is {blades}: a rotor has 2 to 64 blades"),
+        );
         None
     } else {
         Some(blades as u32)
@@ -503,11 +648,17 @@ fn validate_rotor(spec: &ScenarioSpec, d: &mut Diagnostics) -> Option<Rotor> {
         (Some(rpm), None) => positive_finite(d, rpm, "rotor.rpm").map(|v| v * 2.0 * PI / 60.0),
         (None, Some(w)) => positive_finite(d, w, "rotor.omega_rad_s"),
         (Some(rpm), Some(_)) => {
-            d.at(&rpm.span(), "give the rotor speed once: rpm or omega_rad_s, not both");
+            d.at(
+                &rpm.span(),
+                "give the rotor speed once: rpm or omega_rad_s, not both",
+            );
             None
         }
         (None, None) => {
-            d.at(&spec.rotor.span(), "the rotor speed is missing: give rpm or omega_rad_s");
+            d.at(
+                &spec.rotor.span(),
+                "the rotor speed is missing: give rpm or omega_rad_s",
+            );
             None
         }
     };
@@ -518,7 +669,12 @@ fn validate_rotor(spec: &ScenarioSpec, d: &mut Diagnostics) -> Option<Rotor> {
 }
 
 /// Reads a matrix named `file.mtx` or `file.op4:NAME`, relative to `base`.
-fn read_matrix(base: &Path, spec: &Spanned<String>, key: &str, d: &mut Diagnostics) -> Option<Mat<f64>> {
+fn read_matrix(
+    base: &Path,
+    spec: &Spanned<String>,
+    key: &str,
+    d: &mut Diagnostics,
+) -> Option<Mat<f64>> {
     let s = spec.get_ref();
     let (path_part, op4_name) = match s.rsplit_once(':') {
         Some((p, n)) if p.to_ascii_lowercase().ends_with(".op4") => (p, Some(n)),
@@ -530,20 +686,36 @@ fn read_matrix(base: &Path, spec: &Spanned<String>, key: &str, d: &mut Diagnosti
         match op4_name {
             Some(n) => rotorvib_io::read_op4_matrix(&path, n),
             None => {
-                d.at(&spec.span(), format!("plant.{key}: an OP4 file holds several matrices: name one as '{s}:NAME'"));
+                d.at(
+                    &spec.span(),
+                    format!(
+                        "plant.{key}: an OP4 file holds several matrices: name one as '{s}:NAME'"
+                    ),
+                );
                 return None;
             }
         }
     } else if lower.ends_with(".mtx") || lower.ends_with(".mm") {
         rotorvib_io::read_matrix_market(&path)
     } else {
-        d.at(&spec.span(), format!("plant.{key}: '{s}' is neither a Matrix Market (.mtx) nor an OP4 (.op4:NAME) file"));
+        d.at(
+            &spec.span(),
+            format!(
+                "plant.{key}: '{s}' is neither a Matrix Market (.mtx) nor an OP4 (.op4:NAME) file"
+            ),
+        );
         return None;
     };
     match result {
         Ok(Matrix::Real(m)) => Some(m),
         Ok(Matrix::Complex(_)) => {
-            d.at(&spec.span(), format!("plant.{key}: {} holds complex values; a plant is real", path.display()));
+            d.at(
+                &spec.span(),
+                format!(
+                    "plant.{key}: {} holds complex values; a plant is real",
+                    path.display()
+                ),
+            );
             None
         }
         Err(e) => {
@@ -561,17 +733,27 @@ fn default_axis(name: &str) -> String {
     }
 }
 
-fn parse_channel_list(list: &[Spanned<ChannelSpec>], kind: &str, d: &mut Diagnostics) -> Vec<(Channel, String)> {
+fn parse_channel_list(
+    list: &[Spanned<ChannelSpec>],
+    kind: &str,
+    d: &mut Diagnostics,
+) -> Vec<(Channel, String)> {
     let mut out = Vec::new();
     let mut seen = HashSet::new();
     for c in list {
         let c = c.get_ref();
         let name = c.name.get_ref();
         if !seen.insert(name.clone()) {
-            d.at(&c.name.span(), format!("{kind} channel '{name}' is listed twice"));
+            d.at(
+                &c.name.span(),
+                format!("{kind} channel '{name}' is listed twice"),
+            );
         }
         if name.is_empty() || name.chars().any(|ch| ch.is_whitespace() || ch == ',') {
-            d.at(&c.name.span(), format!("{kind} channel name '{name}' must be non-empty, without spaces or commas"));
+            d.at(
+                &c.name.span(),
+                format!("{kind} channel name '{name}' must be non-empty, without spaces or commas"),
+            );
         }
         let q = match Quantity::parse(c.quantity.get_ref()) {
             Some(q) => q,
@@ -587,18 +769,30 @@ fn parse_channel_list(list: &[Spanned<ChannelSpec>], kind: &str, d: &mut Diagnos
                 Quantity::Signal
             }
         };
-        let axis = c.axis.as_ref().map(|a| a.get_ref().clone()).unwrap_or_else(|| default_axis(name));
+        let axis = c
+            .axis
+            .as_ref()
+            .map(|a| a.get_ref().clone())
+            .unwrap_or_else(|| default_axis(name));
         out.push((Channel::new(name.clone(), q), axis));
     }
     out
 }
 
-fn read_channel_file(base: &Path, spec: &Spanned<String>, kind: &str, d: &mut Diagnostics) -> Vec<(Channel, String)> {
+fn read_channel_file(
+    base: &Path,
+    spec: &Spanned<String>,
+    kind: &str,
+    d: &mut Diagnostics,
+) -> Vec<(Channel, String)> {
     let path = base.join(spec.get_ref());
     let text = match std::fs::read_to_string(&path) {
         Ok(t) => t,
         Err(e) => {
-            d.at(&spec.span(), format!("{kind}s_file: cannot read {}: {e}", path.display()));
+            d.at(
+                &spec.span(),
+                format!("{kind}s_file: cannot read {}: {e}", path.display()),
+            );
             return Vec::new();
         }
     };
@@ -610,15 +804,28 @@ fn read_channel_file(base: &Path, spec: &Spanned<String>, kind: &str, d: &mut Di
         }
         let f: Vec<&str> = t.split(',').map(str::trim).collect();
         if f.len() < 2 || f.len() > 3 {
-            d.at(&spec.span(), format!("{}:{}: expected name,quantity[,axis]", path.display(), i + 1));
+            d.at(
+                &spec.span(),
+                format!(
+                    "{}:{}: expected name,quantity[,axis]",
+                    path.display(),
+                    i + 1
+                ),
+            );
             continue;
         }
         match Quantity::parse(f[1]) {
             Some(q) => {
-                let axis = f.get(2).map(|s| s.to_string()).unwrap_or_else(|| default_axis(f[0]));
+                let axis = f
+                    .get(2)
+                    .map(|s| s.to_string())
+                    .unwrap_or_else(|| default_axis(f[0]));
                 out.push((Channel::new(f[0], q), axis));
             }
-            None => d.at(&spec.span(), format!("{}:{}: unknown quantity '{}'", path.display(), i + 1, f[1])),
+            None => d.at(
+                &spec.span(),
+                format!("{}:{}: unknown quantity '{}'", path.display(), i + 1, f[1]),
+            ),
         }
     }
     out
@@ -647,7 +854,12 @@ struct BuiltPlant {
     rigid_rad_s: f64,
 }
 
-fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut Diagnostics) -> BuiltPlant {
+fn build_plant(
+    p: &PlantSpec,
+    whole: &Spanned<PlantSpec>,
+    base: &Path,
+    d: &mut Diagnostics,
+) -> BuiltPlant {
     let mut built = BuiltPlant {
         plant: None,
         channels: PlantChannels {
@@ -658,14 +870,23 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
         rigid_rad_s: 2.0 * PI * 0.01,
     };
     if p.kind.get_ref() != "state-space" {
-        d.at(&p.kind.span(), format!("plant.kind '{}' is not known (supported: \"state-space\")", p.kind.get_ref()));
+        d.at(
+            &p.kind.span(),
+            format!(
+                "plant.kind '{}' is not known (supported: \"state-space\")",
+                p.kind.get_ref()
+            ),
+        );
         return built;
     }
     let need = |m: &Option<Spanned<String>>, key: &str, d: &mut Diagnostics| -> Option<Mat<f64>> {
         match m {
             Some(s) => read_matrix(base, s, key, d),
             None => {
-                d.at(&whole.span(), format!("plant.{key} is missing: a state-space plant needs a, b and c"));
+                d.at(
+                    &whole.span(),
+                    format!("plant.{key} is missing: a state-space plant needs a, b and c"),
+                );
                 None
             }
         }
@@ -673,7 +894,12 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
     let (a, b, c, dm) = if let Some(mat) = &p.mat {
         for (k, v) in [("a", &p.a), ("b", &p.b), ("c", &p.c), ("d", &p.d)] {
             if let Some(v) = v {
-                d.at(&v.span(), format!("plant.{k}: give the matrices either in plant.mat or as files, not both"));
+                d.at(
+                    &v.span(),
+                    format!(
+                        "plant.{k}: give the matrices either in plant.mat or as files, not both"
+                    ),
+                );
             }
         }
         let path = base.join(mat.get_ref());
@@ -681,7 +907,13 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
             match rotorvib_io::read_mat_matrix(&path, name) {
                 Ok(Matrix::Real(m)) => Some(m),
                 Ok(Matrix::Complex(_)) => {
-                    d.at(&mat.span(), format!("plant.mat: variable {name} in {} is complex; a plant is real", path.display()));
+                    d.at(
+                        &mat.span(),
+                        format!(
+                            "plant.mat: variable {name} in {} is complex; a plant is real",
+                            path.display()
+                        ),
+                    );
                     None
                 }
                 Err(rotorvib_io::IoError::MatrixNotFound { .. }) if !required => None,
@@ -691,19 +923,35 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
                 }
             }
         };
-        (get("A", true, d), get("B", true, d), get("C", true, d), get("D", false, d))
+        (
+            get("A", true, d),
+            get("B", true, d),
+            get("C", true, d),
+            get("D", false, d),
+        )
     } else {
-        (need(&p.a, "a", d), need(&p.b, "b", d), need(&p.c, "c", d), p.d.as_ref().and_then(|s| read_matrix(base, s, "d", d)))
+        (
+            need(&p.a, "a", d),
+            need(&p.b, "b", d),
+            need(&p.c, "c", d),
+            p.d.as_ref().and_then(|s| read_matrix(base, s, "d", d)),
+        )
     };
     let inputs = match (&p.inputs, &p.inputs_file) {
         (Some(l), None) => parse_channel_list(l, "input", d),
         (None, Some(f)) => read_channel_file(base, f, "input", d),
         (Some(_), Some(f)) => {
-            d.at(&f.span(), "give the input channels once: inputs or inputs_file");
+            d.at(
+                &f.span(),
+                "give the input channels once: inputs or inputs_file",
+            );
             Vec::new()
         }
         (None, None) => {
-            d.at(&whole.span(), "plant inputs are missing: give inputs = [{ name, quantity }, …] or inputs_file");
+            d.at(
+                &whole.span(),
+                "plant inputs are missing: give inputs = [{ name, quantity }, …] or inputs_file",
+            );
             Vec::new()
         }
     };
@@ -711,11 +959,17 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
         (Some(l), None) => parse_channel_list(l, "output", d),
         (None, Some(f)) => read_channel_file(base, f, "output", d),
         (Some(_), Some(f)) => {
-            d.at(&f.span(), "give the output channels once: outputs or outputs_file");
+            d.at(
+                &f.span(),
+                "give the output channels once: outputs or outputs_file",
+            );
             Vec::new()
         }
         (None, None) => {
-            d.at(&whole.span(), "plant outputs are missing: give outputs = [{ name, quantity }, …] or outputs_file");
+            d.at(
+                &whole.span(),
+                "plant outputs are missing: give outputs = [{ name, quantity }, …] or outputs_file",
+            );
             Vec::new()
         }
     };
@@ -734,11 +988,25 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
     };
     let dm = dm.unwrap_or_else(|| Mat::zeros(c.nrows(), b.ncols()));
     if inputs.len() != b.ncols() {
-        d.at(&whole.span(), format!("the plant has {} inputs (columns of B) but {} input channels are named", b.ncols(), inputs.len()));
+        d.at(
+            &whole.span(),
+            format!(
+                "the plant has {} inputs (columns of B) but {} input channels are named",
+                b.ncols(),
+                inputs.len()
+            ),
+        );
         return built;
     }
     if outputs.len() != c.nrows() {
-        d.at(&whole.span(), format!("the plant has {} outputs (rows of C) but {} output channels are named", c.nrows(), outputs.len()));
+        d.at(
+            &whole.span(),
+            format!(
+                "the plant has {} outputs (rows of C) but {} output channels are named",
+                c.nrows(),
+                outputs.len()
+            ),
+        );
         return built;
     }
     let key_of = |name: &str| -> Option<&Spanned<String>> {
@@ -750,14 +1018,22 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
             _ => None,
         }
     };
-    match StateSpace::new(a, b, c, dm, inputs.into_iter().map(|x| x.0).collect(), outputs.into_iter().map(|x| x.0).collect()) {
+    match StateSpace::new(
+        a,
+        b,
+        c,
+        dm,
+        inputs.into_iter().map(|x| x.0).collect(),
+        outputs.into_iter().map(|x| x.0).collect(),
+    ) {
         Ok(ss) => {
             built.plant = Some(ss);
             built
         }
         Err(e) => {
             let span = match &e {
-                rotorvib_ss::SsError::Dimension { name, .. } | rotorvib_ss::SsError::NonFinite { name, .. } => {
+                rotorvib_ss::SsError::Dimension { name, .. }
+                | rotorvib_ss::SsError::NonFinite { name, .. } => {
                     key_of(name).map(|s| s.span()).unwrap_or(whole.span())
                 }
                 _ => whole.span(),
@@ -768,26 +1044,45 @@ fn build_plant(p: &PlantSpec, whole: &Spanned<PlantSpec>, base: &Path, d: &mut D
     }
 }
 
-fn validate_loads(spec: &ScenarioSpec, plant: &PlantChannels, rotor: Option<Rotor>, d: &mut Diagnostics) -> Vec<LoadCase> {
+fn validate_loads(
+    spec: &ScenarioSpec,
+    plant: &PlantChannels,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<LoadCase> {
     let mut out = Vec::new();
     let mut names = HashSet::new();
     for lc in &spec.load_cases {
         let l = lc.get_ref();
         if !names.insert(l.name.get_ref().clone()) {
-            d.at(&l.name.span(), format!("load case '{}' is defined twice", l.name.get_ref()));
+            d.at(
+                &l.name.span(),
+                format!("load case '{}' is defined twice", l.name.get_ref()),
+            );
         }
         let omega = match (&l.per_rev, &l.freq_hz) {
             (Some(_), Some(f)) => {
-                d.at(&f.span(), format!("load case '{}': give per_rev or freq_hz, not both", l.name.get_ref()));
+                d.at(
+                    &f.span(),
+                    format!(
+                        "load case '{}': give per_rev or freq_hz, not both",
+                        l.name.get_ref()
+                    ),
+                );
                 None
             }
-            (Some(pr), None) => positive_finite(d, pr, "per_rev").and_then(|k| rotor.map(|r| k * r.omega_rad_s)),
+            (Some(pr), None) => {
+                positive_finite(d, pr, "per_rev").and_then(|k| rotor.map(|r| k * r.omega_rad_s))
+            }
             (None, Some(f)) => positive_finite(d, f, "freq_hz").map(|f| 2.0 * PI * f),
             (None, None) => rotor.map(|r| r.blades as f64 * r.omega_rad_s),
         };
         let mut forces = Vec::new();
         if l.forces.is_empty() {
-            d.at(&lc.span(), format!("load case '{}' has no forces", l.name.get_ref()));
+            d.at(
+                &lc.span(),
+                format!("load case '{}' has no forces", l.name.get_ref()),
+            );
         }
         for f in &l.forces {
             let f = f.get_ref();
@@ -796,22 +1091,40 @@ fn validate_loads(spec: &ScenarioSpec, plant: &PlantChannels, rotor: Option<Roto
                 Some(i) => {
                     let q = plant.inputs[i].quantity;
                     if !q.is_load() {
-                        d.at(&f.channel.span(), format!("load case '{}': input '{ch}' carries {q}, not a force or moment", l.name.get_ref()));
+                        d.at(
+                            &f.channel.span(),
+                            format!(
+                                "load case '{}': input '{ch}' carries {q}, not a force or moment",
+                                l.name.get_ref()
+                            ),
+                        );
                     }
                     Some(i)
                 }
                 None => {
-                    d.at(&f.channel.span(), format!("load case '{}': no plant input named '{ch}'", l.name.get_ref()));
+                    d.at(
+                        &f.channel.span(),
+                        format!(
+                            "load case '{}': no plant input named '{ch}'",
+                            l.name.get_ref()
+                        ),
+                    );
                     None
                 }
             };
             let amp = *f.amplitude.get_ref();
             if !amp.is_finite() || amp < 0.0 {
-                d.at(&f.amplitude.span(), format!("amplitude must be finite and non-negative, got {amp}"));
+                d.at(
+                    &f.amplitude.span(),
+                    format!("amplitude must be finite and non-negative, got {amp}"),
+                );
             }
             let phase = f.phase_deg.as_ref().map_or(0.0, |p| *p.get_ref());
             if !phase.is_finite() {
-                d.at(&f.phase_deg.as_ref().expect("finite check").span(), "phase_deg must be finite");
+                d.at(
+                    &f.phase_deg.as_ref().expect("finite check").span(),
+                    "phase_deg must be finite",
+                );
             }
             if let Some(i) = idx {
                 forces.push((i, c64::from_polar(amp, phase.to_radians())));
@@ -828,7 +1141,11 @@ fn validate_loads(spec: &ScenarioSpec, plant: &PlantChannels, rotor: Option<Roto
     out
 }
 
-fn validate_sensors(spec: &ScenarioSpec, plant: &PlantChannels, d: &mut Diagnostics) -> Vec<Sensor> {
+fn validate_sensors(
+    spec: &ScenarioSpec,
+    plant: &PlantChannels,
+    d: &mut Diagnostics,
+) -> Vec<Sensor> {
     let mut out = Vec::new();
     let mut seen = HashSet::new();
     for s in &spec.sensors {
@@ -839,7 +1156,13 @@ fn validate_sensors(spec: &ScenarioSpec, plant: &PlantChannels, d: &mut Diagnost
         }
         let weight = match &s.weight {
             Some(w) if !w.get_ref().is_finite() || *w.get_ref() < 0.0 => {
-                d.at(&w.span(), format!("sensor '{ch}': weight must be finite and non-negative, got {}", w.get_ref()));
+                d.at(
+                    &w.span(),
+                    format!(
+                        "sensor '{ch}': weight must be finite and non-negative, got {}",
+                        w.get_ref()
+                    ),
+                );
                 1.0
             }
             Some(w) => *w.get_ref(),
@@ -852,7 +1175,12 @@ fn validate_sensors(spec: &ScenarioSpec, plant: &PlantChannels, d: &mut Diagnost
     }
     if spec.sensors.is_empty() {
         // Every output is a sensor with weight 1.
-        out = (0..plant.outputs.len()).map(|i| Sensor { output: i, weight: 1.0 }).collect();
+        out = (0..plant.outputs.len())
+            .map(|i| Sensor {
+                output: i,
+                weight: 1.0,
+            })
+            .collect();
     }
     out
 }
@@ -863,6 +1191,7 @@ fn validate_analyses(
     loads: &[LoadCase],
     sensors: &[Sensor],
     sets: &[DeviceSet],
+    devices: &[ScenarioDevice],
     d: &mut Diagnostics,
 ) -> Vec<Analysis> {
     let mut out = Vec::new();
@@ -874,7 +1203,10 @@ fn validate_analyses(
         let a: &AnalysisSpec = a.get_ref();
         let name = a.name.get_ref();
         if !names.insert(name.clone()) {
-            d.at(&a.name.span(), format!("analysis '{name}' is defined twice"));
+            d.at(
+                &a.name.span(),
+                format!("analysis '{name}' is defined twice"),
+            );
         }
         if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
             d.at(&a.name.span(), format!("analysis name '{name}' must be non-empty, without slashes, and not start with a dot (it names a file)"));
@@ -886,7 +1218,10 @@ fn validate_analyses(
                 .filter_map(|l| {
                     let i = loads.iter().position(|c| c.name == *l.get_ref());
                     if i.is_none() {
-                        d.at(&l.span(), format!("analysis '{name}': no load case named '{}'", l.get_ref()));
+                        d.at(
+                            &l.span(),
+                            format!("analysis '{name}': no load case named '{}'", l.get_ref()),
+                        );
                     }
                     i
                 })
@@ -898,8 +1233,16 @@ fn validate_analyses(
                 .iter()
                 .filter_map(|l| {
                     let i = sets.iter().position(|c| c.name == *l.get_ref());
-                    if i.is_none() && !spec.device_sets.iter().any(|s| s.get_ref().name.get_ref() == l.get_ref()) {
-                        d.at(&l.span(), format!("analysis '{name}': no device set named '{}'", l.get_ref()));
+                    if i.is_none()
+                        && !spec
+                            .device_sets
+                            .iter()
+                            .any(|s| s.get_ref().name.get_ref() == l.get_ref())
+                    {
+                        d.at(
+                            &l.span(),
+                            format!("analysis '{name}': no device set named '{}'", l.get_ref()),
+                        );
                     }
                     i
                 })
@@ -908,16 +1251,42 @@ fn validate_analyses(
         let kind = match a.kind.get_ref().as_str() {
             "harmonic" => {
                 if spec.load_cases.is_empty() {
-                    d.at(&a.kind.span(), format!("analysis '{name}': a harmonic analysis needs [[load_cases]]"));
+                    d.at(
+                        &a.kind.span(),
+                        format!("analysis '{name}': a harmonic analysis needs [[load_cases]]"),
+                    );
                 }
                 Some(AnalysisKind::Harmonic)
             }
             "stability" => Some(AnalysisKind::Stability),
+            "rpm" => {
+                let halfwidth = band_fraction(a, name, d);
+                let samples = sample_count(a, name, d);
+                if spec.load_cases.is_empty() {
+                    d.at(
+                        &a.kind.span(),
+                        format!("analysis '{name}': an rpm analysis needs [[load_cases]]"),
+                    );
+                }
+                match (halfwidth, samples) {
+                    (Some(h), Some(n)) => Some(AnalysisKind::Rpm {
+                        halfwidth: h,
+                        samples: n,
+                    }),
+                    _ => None,
+                }
+            }
+            "tune" | "robust-tune" => {
+                validate_tune(spec, a, name, loads, &load_cases, sets, devices, d)
+            }
             "sweep" => {
                 let range = match &a.freq_hz {
                     Some(r) => {
                         let v = r.get_ref();
-                        if v.len() != 2 || !v.iter().all(|x| x.is_finite() && *x >= 0.0) || v[1] <= v[0] {
+                        if v.len() != 2
+                            || !v.iter().all(|x| x.is_finite() && *x >= 0.0)
+                            || v[1] <= v[0]
+                        {
                             d.at(&r.span(), format!("analysis '{name}': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got {v:?}"));
                             None
                         } else {
@@ -925,13 +1294,22 @@ fn validate_analyses(
                         }
                     }
                     None => {
-                        d.at(&a.kind.span(), format!("analysis '{name}': a sweep needs freq_hz = [lo, hi]"));
+                        d.at(
+                            &a.kind.span(),
+                            format!("analysis '{name}': a sweep needs freq_hz = [lo, hi]"),
+                        );
                         None
                     }
                 };
                 let points = match &a.points {
                     Some(p) if *p.get_ref() < 2 || *p.get_ref() > 1_000_000 => {
-                        d.at(&p.span(), format!("analysis '{name}': points must be between 2 and 1000000, got {}", p.get_ref()));
+                        d.at(
+                            &p.span(),
+                            format!(
+                                "analysis '{name}': points must be between 2 and 1000000, got {}",
+                                p.get_ref()
+                            ),
+                        );
                         None
                     }
                     Some(p) => Some(*p.get_ref() as usize),
@@ -941,7 +1319,10 @@ fn validate_analyses(
                 if let (Some((lo, _)), true) = (range, log)
                     && lo <= 0.0
                 {
-                    d.at(&a.freq_hz.as_ref().expect("range given").span(), format!("analysis '{name}': a log sweep needs lo > 0"));
+                    d.at(
+                        &a.freq_hz.as_ref().expect("range given").span(),
+                        format!("analysis '{name}': a log sweep needs lo > 0"),
+                    );
                 }
                 let outputs = match &a.outputs {
                     None => sensors.iter().map(|s| s.output).collect(),
@@ -950,21 +1331,36 @@ fn validate_analyses(
                         .filter_map(|o| {
                             let i = plant.output(o.get_ref());
                             if i.is_none() {
-                                d.at(&o.span(), format!("analysis '{name}': no plant output named '{}'", o.get_ref()));
+                                d.at(
+                                    &o.span(),
+                                    format!(
+                                        "analysis '{name}': no plant output named '{}'",
+                                        o.get_ref()
+                                    ),
+                                );
                             }
                             i
                         })
                         .collect(),
                 };
                 if spec.load_cases.is_empty() {
-                    d.at(&a.kind.span(), format!("analysis '{name}': a sweep needs [[load_cases]] to drive the plant"));
+                    d.at(
+                        &a.kind.span(),
+                        format!(
+                            "analysis '{name}': a sweep needs [[load_cases]] to drive the plant"
+                        ),
+                    );
                 }
                 match (range, points) {
                     (Some((lo, hi)), Some(n)) => {
                         let omegas = (0..n)
                             .map(|k| {
                                 let t = k as f64 / (n - 1) as f64;
-                                let f = if log && lo > 0.0 { lo * (hi / lo).powf(t) } else { lo + (hi - lo) * t };
+                                let f = if log && lo > 0.0 {
+                                    lo * (hi / lo).powf(t)
+                                } else {
+                                    lo + (hi - lo) * t
+                                };
                                 2.0 * PI * f
                             })
                             .collect();
@@ -979,7 +1375,10 @@ fn validate_analyses(
             other => {
                 d.at(
                     &a.kind.span(),
-                    format!("analysis '{name}': unknown kind '{other}' (one of {})", ANALYSIS_KINDS.map(|k| k.0).join(", ")),
+                    format!(
+                        "analysis '{name}': unknown kind '{other}' (one of {})",
+                        ANALYSIS_KINDS.map(|k| k.0).join(", ")
+                    ),
                 );
                 None
             }
@@ -994,4 +1393,202 @@ fn validate_analyses(
         }
     }
     out
+}
+
+fn band_fraction(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -> Option<f64> {
+    match &a.speed_band_percent {
+        None => Some(0.05),
+        Some(p) if p.get_ref().is_finite() && *p.get_ref() > 0.0 && *p.get_ref() < 100.0 => {
+            Some(p.get_ref() / 100.0)
+        }
+        Some(p) => {
+            d.at(
+                &p.span(),
+                format!(
+                    "analysis '{name}': speed_band_percent must lie in (0, 100), got {}",
+                    p.get_ref()
+                ),
+            );
+            None
+        }
+    }
+}
+
+fn sample_count(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -> Option<usize> {
+    match &a.samples {
+        None => Some(11),
+        Some(p) if (2..=10_000).contains(p.get_ref()) => Some(*p.get_ref() as usize),
+        Some(p) => {
+            d.at(
+                &p.span(),
+                format!(
+                    "analysis '{name}': samples must be between 2 and 10000, got {}",
+                    p.get_ref()
+                ),
+            );
+            None
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn validate_tune(
+    spec: &ScenarioSpec,
+    a: &AnalysisSpec,
+    name: &str,
+    loads: &[LoadCase],
+    load_cases: &[usize],
+    sets: &[DeviceSet],
+    devices: &[ScenarioDevice],
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    let robust = a.kind.get_ref() == "robust-tune";
+    if spec.load_cases.is_empty() {
+        d.at(
+            &a.kind.span(),
+            format!("analysis '{name}': tuning needs [[load_cases]]"),
+        );
+    }
+    let freqs: Vec<f64> = load_cases.iter().map(|&i| loads[i].omega_rad_s).collect();
+    if freqs
+        .windows(2)
+        .any(|w| (w[0] - w[1]).abs() > 1e-9 * w[0].abs())
+    {
+        d.at(&a.kind.span(), format!("analysis '{name}': the tuned load cases must share one frequency (run one tuning per frequency)"));
+    }
+    let set = match &a.device_set {
+        Some(s) => {
+            let i = sets.iter().position(|x| x.name == *s.get_ref());
+            if i.is_none() {
+                d.at(
+                    &s.span(),
+                    format!("analysis '{name}': no device set named '{}'", s.get_ref()),
+                );
+            }
+            i
+        }
+        None if sets.is_empty() => {
+            d.at(
+                &a.kind.span(),
+                format!("analysis '{name}': there is no device set to tune"),
+            );
+            None
+        }
+        None => Some(0),
+    };
+    let Some(vars) = &a.tune else {
+        d.at(&a.kind.span(), format!("analysis '{name}': give the variables: tune = [{{ device, parameter, lower, upper }}, …]"));
+        return None;
+    };
+    let mut variables = Vec::new();
+    for v in vars {
+        let v = v.get_ref();
+        let dev = devices
+            .iter()
+            .position(|x| x.recipe.name == *v.device.get_ref());
+        let Some(di) = dev else {
+            d.at(
+                &v.device.span(),
+                format!(
+                    "analysis '{name}': no device named '{}'",
+                    v.device.get_ref()
+                ),
+            );
+            continue;
+        };
+        if let Some(si) = set
+            && !sets[si].members.contains(&di)
+        {
+            d.at(
+                &v.device.span(),
+                format!(
+                    "analysis '{name}': device '{}' is not a treatment of the tuned set",
+                    v.device.get_ref()
+                ),
+            );
+        }
+        let (lo, hi) = (*v.lower.get_ref(), *v.upper.get_ref());
+        let log = match v.scale.as_ref().map(|s| s.get_ref().as_str()) {
+            None | Some("log") => true,
+            Some("linear") => false,
+            Some(other) => {
+                d.at(
+                    &v.scale.as_ref().expect("given").span(),
+                    format!("analysis '{name}': scale '{other}' is not log or linear"),
+                );
+                true
+            }
+        };
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) || (log && lo <= 0.0) {
+            d.at(&v.lower.span(), format!("analysis '{name}': bounds [{lo}, {hi}] must be finite with lower < upper (and lower > 0 on a log scale)"));
+        }
+        let start = v.start.as_ref().map(|s| *s.get_ref());
+        if let Some(s0) = start
+            && !(lo..=hi).contains(&s0)
+        {
+            d.at(
+                &v.start.as_ref().expect("given").span(),
+                format!("analysis '{name}': start {s0} lies outside [{lo}, {hi}]"),
+            );
+        }
+        if let Ok(dv) = devices[di].recipe.build(1.0)
+            && !dv
+                .parameters()
+                .iter()
+                .any(|p| p.name == *v.parameter.get_ref())
+        {
+            d.at(
+                &v.parameter.span(),
+                format!(
+                    "analysis '{name}': device '{}' has no parameter '{}' (it has {})",
+                    v.device.get_ref(),
+                    v.parameter.get_ref(),
+                    dv.parameters()
+                        .iter()
+                        .map(|p| p.name.clone())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
+        }
+        variables.push((di, v.parameter.get_ref().clone(), lo, hi, start, log));
+    }
+    let robust_spec = if robust {
+        let h = band_fraction(a, name, d)?;
+        let n = sample_count(a, name, d)?;
+        let worst = match a.statistic.as_ref().map(|s| s.get_ref().as_str()) {
+            None | Some("worst") => true,
+            Some("mean") => false,
+            Some(other) => {
+                d.at(
+                    &a.statistic.as_ref().expect("given").span(),
+                    format!("analysis '{name}': statistic '{other}' is not worst or mean"),
+                );
+                true
+            }
+        };
+        Some((h, n, worst))
+    } else {
+        None
+    };
+    let starts = match &a.starts {
+        None => 4,
+        Some(s) if (1..=1000).contains(s.get_ref()) => *s.get_ref() as usize,
+        Some(s) => {
+            d.at(
+                &s.span(),
+                format!(
+                    "analysis '{name}': starts must be between 1 and 1000, got {}",
+                    s.get_ref()
+                ),
+            );
+            4
+        }
+    };
+    Some(AnalysisKind::Tune(TuneSpec {
+        set: set?,
+        variables,
+        robust: robust_spec,
+        starts,
+    }))
 }

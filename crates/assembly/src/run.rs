@@ -5,11 +5,11 @@
 
 use crate::loops::{ClosedLoop, LoopError, closed_loop_poles};
 use crate::model::{Analysis, AnalysisKind, LoadCase, Model};
+use faer::c64;
 use rayon::prelude::*;
 use rotorvib_devices::Device;
-use rotorvib_objective::ParameterWeights;
-use faer::c64;
 use rotorvib_io::{CsvCell, CsvTable};
+use rotorvib_objective::ParameterWeights;
 use rotorvib_objective::{PerformanceIndex, SensorWeights};
 use rotorvib_ss::{FrequencyResponse, FrfOptions, Parallelism, SsError, stability};
 use serde::Serialize;
@@ -86,6 +86,79 @@ pub struct AnalysisSummary {
     /// Stability: the verdict of the plant.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stability: Option<StabilityDetail>,
+    /// Tune and robust-tune: the optimum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<TuningSummary>,
+    /// Rpm: J and PI over the rotor-speed band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rpm: Option<Vec<RpmRecord>>,
+}
+
+/// The result of a tuning study.
+#[derive(Debug, Clone, Serialize)]
+pub struct TuningSummary {
+    /// The tuned device set.
+    pub device_set: String,
+    /// `single-frequency` or `rotor-speed-band` with its half-width and statistic.
+    pub objective: String,
+    /// The optimum.
+    pub parameters: Vec<TunedValue>,
+    /// J at the optimum (for a band: its worst case or mean).
+    pub j: f64,
+    /// J₀ (same statistic, nominal plant with fixtures).
+    pub j0: f64,
+    /// J at the start.
+    pub j_start: f64,
+    /// PI at the optimum, percent.
+    pub pi_percent: f64,
+    /// Mass added by the set's treatments, kg.
+    pub added_mass_kg: f64,
+    /// Objective evaluations.
+    pub evaluations: usize,
+    /// Evaluations that failed (ill-posed loop, singular device) and were skipped.
+    pub failed_evaluations: usize,
+    /// Whether the search converged.
+    pub converged: bool,
+    /// The search method.
+    pub method: String,
+}
+
+/// One tuned parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct TunedValue {
+    /// Device.
+    pub device: String,
+    /// Parameter.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Optimum.
+    pub value: f64,
+    /// Start.
+    pub start: f64,
+    /// Bounds.
+    pub lower: f64,
+    /// Bounds.
+    pub upper: f64,
+}
+
+/// J and PI at one rotor speed for one load case and device set.
+#[derive(Debug, Clone, Serialize)]
+pub struct RpmRecord {
+    /// Load case.
+    pub load_case: String,
+    /// Device set (`nominal` for fixtures only).
+    pub devices: String,
+    /// Rotor speed, rpm.
+    pub rpm: f64,
+    /// Load frequency, Hz.
+    pub freq_hz: f64,
+    /// J.
+    pub j: f64,
+    /// J₀ at the same speed.
+    pub j0: f64,
+    /// PI, percent.
+    pub pi_percent: f64,
 }
 
 /// A harmonic record: one load case and one device set.
@@ -214,14 +287,17 @@ fn load_vector(lc: &LoadCase, m: usize) -> Vec<c64> {
 ///
 /// # Errors
 /// [`RunError`] naming the analysis when the plant cannot be evaluated where asked.
-pub fn run(model: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
+pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
+    // Tuning analyses write their optimum into the device recipes for the analyses after them.
+    let mut model_owned = model_in.clone();
+    let model = &mut model_owned;
     let mut frf_opts = FrfOptions::auto();
     frf_opts.rigid_body_threshold_rad_s = model.rigid_body_threshold_rad_s;
     let frf = FrequencyResponse::prepare(&model.plant, &frf_opts).map_err(|e| RunError::Plant {
         analysis: "(plant preparation)".into(),
         source: e,
     })?;
-    let built = Built::new(model)?;
+    let mut built = Built::new(model)?;
     let mut out = RunOutput {
         summary: Summary {
             scenario: model.name.clone(),
@@ -235,7 +311,8 @@ pub fn run(model: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
         tables: Vec::new(),
         lines: Vec::new(),
     };
-    for a in &model.analyses {
+    let analyses = model.analyses.clone();
+    for a in &analyses {
         let table_name = format!("{}.csv", a.name);
         let mut summary = AnalysisSummary {
             name: a.name.clone(),
@@ -244,6 +321,8 @@ pub fn run(model: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
             records: None,
             sweep: None,
             stability: None,
+            tuning: None,
+            rpm: None,
         };
         let table = match &a.kind {
             AnalysisKind::Harmonic => {
@@ -251,7 +330,10 @@ pub fn run(model: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
                 summary.records = Some(records);
                 table
             }
-            AnalysisKind::Sweep { omegas_rad_s, outputs } => {
+            AnalysisKind::Sweep {
+                omegas_rad_s,
+                outputs,
+            } => {
                 let (s, table) = sweep(model, a, &frf, &built, omegas_rad_s, outputs, opts)?;
                 summary.sweep = Some(s);
                 table
@@ -259,6 +341,29 @@ pub fn run(model: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
             AnalysisKind::Stability => {
                 let (s, table) = stability_table(model, &frf);
                 summary.stability = Some(s);
+                table
+            }
+            AnalysisKind::Tune(t) => {
+                let (s, table) = tune(model, a, t, &frf, opts, &mut out.lines)?;
+                // Carry the optimum over to the analyses that follow.
+                for p in &s.parameters {
+                    let di = model
+                        .devices
+                        .iter()
+                        .position(|d| d.recipe.name == p.device)
+                        .expect("tuned devices exist");
+                    model.devices[di]
+                        .recipe
+                        .params
+                        .push((p.name.clone(), p.value));
+                }
+                built = Built::new(model)?;
+                summary.tuning = Some(s);
+                table
+            }
+            AnalysisKind::Rpm { halfwidth, samples } => {
+                let (s, table) = rpm(model, a, &frf, &mut built, *halfwidth, *samples)?;
+                summary.rpm = Some(s);
                 table
             }
         };
@@ -279,17 +384,22 @@ impl Built {
             .devices
             .iter()
             .map(|d| {
-                d.recipe.build(model.rotor.omega_rad_s).map_err(|e| RunError::Objective {
-                    analysis: format!("device '{}'", d.recipe.name),
-                    reason: e.to_string(),
-                })
+                d.recipe
+                    .build(model.rotor.omega_rad_s)
+                    .map_err(|e| RunError::Objective {
+                        analysis: format!("device '{}'", d.recipe.name),
+                        reason: e.to_string(),
+                    })
             })
             .collect::<Result<_, _>>()?;
         Ok(Built { devices })
     }
 
     fn refs(&self, members: &[usize]) -> Vec<(usize, &dyn Device)> {
-        members.iter().map(|&i| (i, self.devices[i].as_ref())).collect()
+        members
+            .iter()
+            .map(|&i| (i, self.devices[i].as_ref()))
+            .collect()
     }
 }
 
@@ -315,7 +425,11 @@ fn configs(model: &Model, a: &Analysis) -> (Config, Vec<Config>) {
             let mut members = fixtures.clone();
             members.extend(&set.members);
             Config {
-                label: set.members.iter().map(|&i| model.devices[i].recipe.name.clone()).collect(),
+                label: set
+                    .members
+                    .iter()
+                    .map(|&i| model.devices[i].recipe.name.clone())
+                    .collect(),
                 members,
                 treatments: set.members.clone(),
             }
@@ -347,16 +461,34 @@ fn harmonic(
     })?;
     let (base, sets) = configs(model, a);
     let stab_omega = model.rotor.blades as f64 * model.rotor.omega_rad_s;
-    let base_loop = ClosedLoop::new(model, frf, &base.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
-    let base_stab = closed_loop_poles(model, &base_loop.layout, &built.refs(&base.members), stab_omega).map_err(|e| loop_err(a, e))?;
+    let base_loop =
+        ClosedLoop::new(model, frf, &base.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
+    let base_stab = closed_loop_poles(
+        model,
+        &base_loop.layout,
+        &built.refs(&base.members),
+        stab_omega,
+    )
+    .map_err(|e| loop_err(a, e))?;
     let base_verdict = stability(&base_stab.0, model.rigid_body_threshold_rad_s);
     let mut set_loops = Vec::new();
     for c in &sets {
-        let l = ClosedLoop::new(model, frf, &c.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
-        let (poles, eq) = closed_loop_poles(model, &l.layout, &built.refs(&c.members), stab_omega).map_err(|e| loop_err(a, e))?;
+        let l =
+            ClosedLoop::new(model, frf, &c.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
+        let (poles, eq) = closed_loop_poles(model, &l.layout, &built.refs(&c.members), stab_omega)
+            .map_err(|e| loop_err(a, e))?;
         set_loops.push((l, stability(&poles, model.rigid_body_threshold_rad_s), eq));
     }
-    let mut table = CsvTable::new(["load_case", "devices", "freq_hz", "channel", "axis", "nominal", "with_devices", "ratio"]);
+    let mut table = CsvTable::new([
+        "load_case",
+        "devices",
+        "freq_hz",
+        "channel",
+        "axis",
+        "nominal",
+        "with_devices",
+        "ratio",
+    ]);
     let mut records = Vec::new();
     for &lci in &a.load_cases {
         let lc = &model.load_cases[lci];
@@ -364,12 +496,12 @@ fn harmonic(
         let (z0, _) = base_loop
             .response(model, &built.refs(&base.members), &w, lc.omega_rad_s)
             .map_err(|e| loop_err(a, e))?;
-        let index = PerformanceIndex::new_flat(w_sensors.clone(), ParameterWeights::zero(0), &[1.0], &z0).map_err(|e| {
-            RunError::Objective {
+        let index =
+            PerformanceIndex::new_flat(w_sensors.clone(), ParameterWeights::zero(0), &[1.0], &z0)
+                .map_err(|e| RunError::Objective {
                 analysis: a.name.clone(),
                 reason: e.to_string(),
-            }
-        })?;
+            })?;
         let freq_hz = lc.omega_rad_s / (2.0 * PI);
         let mut cases: Vec<(&Config, Vec<c64>, &rotorvib_ss::Stability)> = Vec::new();
         if sets.is_empty() {
@@ -382,10 +514,12 @@ fn harmonic(
             cases.push((c, z, verdict));
         }
         for (c, z, verdict) in cases {
-            let value = index.evaluate_flat(&z, &[]).map_err(|e| RunError::Objective {
-                analysis: a.name.clone(),
-                reason: e.to_string(),
-            })?;
+            let value = index
+                .evaluate_flat(&z, &[])
+                .map_err(|e| RunError::Objective {
+                    analysis: a.name.clone(),
+                    reason: e.to_string(),
+                })?;
             let sensors: Vec<SensorRecord> = sensor_rows
                 .iter()
                 .zip(z0.iter().zip(&z))
@@ -400,7 +534,11 @@ fn harmonic(
                     }
                 })
                 .collect();
-            let devices_label = if c.label.is_empty() { "nominal".to_string() } else { c.label.join("+") };
+            let devices_label = if c.label.is_empty() {
+                "nominal".to_string()
+            } else {
+                c.label.join("+")
+            };
             for s in &sensors {
                 table.rows.push(vec![
                     CsvCell::Text(lc.name.clone()),
@@ -413,11 +551,18 @@ fn harmonic(
                     s.ratio.map_or(CsvCell::Text(String::new()), CsvCell::Real),
                 ]);
             }
-            let added: f64 = c.treatments.iter().map(|&i| built.devices[i].added_mass_kg()).fold(0.0, |s, m| s + m);
+            let added: f64 = c
+                .treatments
+                .iter()
+                .map(|&i| built.devices[i].added_mass_kg())
+                .fold(0.0, |s, m| s + m);
             let mut parameters = BTreeMap::new();
             for &i in &c.treatments {
                 for p in built.devices[i].parameters() {
-                    parameters.insert(format!("{}.{}", model.devices[i].recipe.name, p.name), p.value);
+                    parameters.insert(
+                        format!("{}.{}", model.devices[i].recipe.name, p.name),
+                        p.value,
+                    );
                 }
             }
             let worst = sensors
@@ -427,7 +572,11 @@ fn harmonic(
                 .map(|(r, ch)| format!("{ch} x{r:.3}"))
                 .unwrap_or_default();
             let ratios: Vec<f64> = sensors.iter().filter_map(|s| s.ratio).collect();
-            let mean = if ratios.is_empty() { f64::NAN } else { ratios.iter().sum::<f64>() / ratios.len() as f64 };
+            let mean = if ratios.is_empty() {
+                f64::NAN
+            } else {
+                ratios.iter().sum::<f64>() / ratios.len() as f64
+            };
             lines.push(format!(
                 "{:<14} {:<16} {:<22} worst {:<24} mean x{:<7.3} PI {:>+8.2} %  added {:>6.1} kg  {}",
                 a.name,
@@ -456,9 +605,331 @@ fn harmonic(
                 stability: StabilitySummary {
                     stable: verdict.stable,
                     min_damping_ratio: verdict.min_damping_ratio,
-                    unstable_poles: verdict.unstable.iter().map(|p| [p.value.re, p.value.im]).collect(),
+                    unstable_poles: verdict
+                        .unstable
+                        .iter()
+                        .map(|p| [p.value.re, p.value.im])
+                        .collect(),
                 },
             });
+        }
+    }
+    Ok((records, table))
+}
+
+fn tune(
+    model: &Model,
+    a: &Analysis,
+    t: &crate::model::TuneSpec,
+    frf: &FrequencyResponse,
+    opts: &RunOptions,
+    lines: &mut Vec<String>,
+) -> Result<(TuningSummary, CsvTable), RunError> {
+    use crate::tuning::{
+        AttachedDevice, LoadCase as TLoad, LoopPartition, PlantBlocks, RotorSpeedBand,
+        TuningConfig, TuningObjective, TuningProblem, TuningSetup, TuningVariable, VariableScale,
+    };
+    use rotorvib_objective::optimize::{
+        GridSpacing, MultiStartConfig, NelderMeadConfig, ScalarConfig,
+    };
+    let terr = |e: crate::tuning::TuningError| RunError::Objective {
+        analysis: a.name.clone(),
+        reason: e.to_string(),
+    };
+    let set = &model.device_sets[t.set];
+    let mut members = model.fixtures();
+    members.extend(&set.members);
+    let layout = crate::loops::Layout::new(model, &members);
+    let m = model.plant.n_inputs();
+    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let partition = LoopPartition {
+        z_outputs: sensor_rows.clone(),
+        y_outputs: layout.y_outputs.clone(),
+        w_inputs: (0..m).collect(),
+        u_inputs: layout.u_inputs.clone(),
+    };
+    let omega0 = model.load_cases[a.load_cases[0]].omega_rad_s;
+    let objective = match t.robust {
+        None => TuningObjective::SingleFrequency {
+            omega_rad_s: omega0,
+        },
+        Some((h, n, worst)) => TuningObjective::RotorSpeed(RotorSpeedBand {
+            nominal_rad_s: model.rotor.omega_rad_s,
+            relative_halfwidth: h,
+            harmonic: omega0 / model.rotor.omega_rad_s,
+            samples: n,
+            statistic: if worst {
+                rotorvib_objective::BandStatistic::WorstCase
+            } else {
+                rotorvib_objective::BandStatistic::Mean
+            },
+        }),
+    };
+    let omegas = objective.omegas_rad_s().map_err(terr)?;
+    let plant = PlantBlocks::evaluate(&model.plant, frf, &partition, &omegas, opts.parallelism)
+        .map_err(terr)?;
+    let mut devices = Vec::new();
+    for (di, ty, tu) in &layout.terminals {
+        devices.push(AttachedDevice {
+            name: model.devices[*di].recipe.name.clone(),
+            device: model.devices[*di]
+                .recipe
+                .build(model.rotor.omega_rad_s)
+                .map_err(|e| RunError::Objective {
+                    analysis: a.name.clone(),
+                    reason: e.to_string(),
+                })?,
+            terminal_rows: ty.clone(),
+            force_columns: tu.clone(),
+        });
+    }
+    let variables = t
+        .variables
+        .iter()
+        .map(|(di, p, lo, hi, start, log)| TuningVariable {
+            device: layout
+                .terminals
+                .iter()
+                .position(|(i, _, _)| i == di)
+                .expect("tuned devices are in the loop"),
+            parameter: p.clone(),
+            lower: *lo,
+            upper: *hi,
+            start: *start,
+            scale: if *log {
+                VariableScale::Logarithmic
+            } else {
+                VariableScale::Linear
+            },
+        })
+        .collect();
+    let nc = a.load_cases.len() as f64;
+    let cases = a
+        .load_cases
+        .iter()
+        .map(|&i| TLoad {
+            name: model.load_cases[i].name.clone(),
+            weight: 1.0 / nc,
+            load: load_vector(&model.load_cases[i], m),
+        })
+        .collect();
+    let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
+    let setup = TuningSetup {
+        plant,
+        objective,
+        cases,
+        devices,
+        sensor_weights: SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
+            analysis: a.name.clone(),
+            reason: e.to_string(),
+        })?,
+        parameter_weights: ParameterWeights::zero(t.variables.len()),
+        variables,
+    };
+    let mut problem = TuningProblem::new(setup).map_err(terr)?;
+    let config = TuningConfig {
+        multi_start: MultiStartConfig {
+            starts: t.starts,
+            seed: 20_261_213,
+            local: NelderMeadConfig::default(),
+        },
+        scalar: ScalarConfig {
+            grid_points: 61,
+            spacing: GridSpacing::Linear,
+            x_tolerance: 1e-10,
+            max_evaluations: 2000,
+        },
+    };
+    let report = problem.tune(&config).map_err(terr)?;
+    let parameters: Vec<TunedValue> = report
+        .parameters
+        .iter()
+        .map(|p| TunedValue {
+            device: p.device_name.clone(),
+            name: p.name.clone(),
+            unit: p.unit.to_string(),
+            value: p.value,
+            start: p.start,
+            lower: p.lower,
+            upper: p.upper,
+        })
+        .collect();
+    let mut table = CsvTable::new([
+        "device",
+        "parameter",
+        "unit",
+        "start",
+        "optimum",
+        "lower",
+        "upper",
+    ]);
+    for p in &parameters {
+        table.rows.push(vec![
+            CsvCell::Text(p.device.clone()),
+            CsvCell::Text(p.name.clone()),
+            CsvCell::Text(p.unit.clone()),
+            CsvCell::Real(p.start),
+            CsvCell::Real(p.value),
+            CsvCell::Real(p.lower),
+            CsvCell::Real(p.upper),
+        ]);
+    }
+    let objective = match t.robust {
+        None => "single-frequency".to_string(),
+        Some((h, n, worst)) => format!(
+            "rotor-speed-band ±{:.1} % ({n} speeds, {})",
+            h * 100.0,
+            if worst { "worst case" } else { "mean" }
+        ),
+    };
+    lines.push(format!(
+        "{:<14} tuned {:<16} {} evaluations{}  PI {:+.2} % (start {:+.2} %)  added {:.1} kg  {}",
+        a.name,
+        set.name,
+        report.evaluations,
+        if report.failed_evaluations > 0 {
+            format!(" ({} failed)", report.failed_evaluations)
+        } else {
+            String::new()
+        },
+        report.pi_percent,
+        rotorvib_objective::pi_percent(report.j_start, report.j0),
+        report.added_mass_kg,
+        parameters
+            .iter()
+            .map(|p| format!("{}.{} = {:.5e}", p.device, p.name, p.value))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    Ok((
+        TuningSummary {
+            device_set: set.name.clone(),
+            objective,
+            parameters,
+            j: report.j,
+            j0: report.j0,
+            j_start: report.j_start,
+            pi_percent: report.pi_percent,
+            added_mass_kg: report.added_mass_kg,
+            evaluations: report.evaluations,
+            failed_evaluations: report.failed_evaluations,
+            converged: report.converged,
+            method: format!("{:?}", report.method),
+        },
+        table,
+    ))
+}
+
+fn rpm(
+    model: &Model,
+    a: &Analysis,
+    frf: &FrequencyResponse,
+    built: &mut Built,
+    halfwidth: f64,
+    samples: usize,
+) -> Result<(Vec<RpmRecord>, CsvTable), RunError> {
+    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
+    let w_sensors = SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
+        analysis: a.name.clone(),
+        reason: e.to_string(),
+    })?;
+    let (base, sets) = configs(model, a);
+    let omega0 = model.rotor.omega_rad_s;
+    let mut records = Vec::new();
+    let mut table = CsvTable::new([
+        "load_case",
+        "devices",
+        "rpm",
+        "freq_hz",
+        "j",
+        "j0",
+        "pi_percent",
+    ]);
+    let base_loop =
+        ClosedLoop::new(model, frf, &base.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
+    let set_loops: Vec<ClosedLoop> = sets
+        .iter()
+        .map(|c| ClosedLoop::new(model, frf, &c.members, &sensor_rows).map_err(|e| loop_err(a, e)))
+        .collect::<Result<_, _>>()?;
+    for &lci in &a.load_cases {
+        let lc = &model.load_cases[lci];
+        let per_rev = lc.omega_rad_s / omega0;
+        let w = load_vector(lc, model.plant.n_inputs());
+        for k in 0..samples {
+            let omega_rotor =
+                omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
+            let om = per_rev * omega_rotor;
+            // Devices that turn with the rotor follow its speed.
+            for d in built.devices.iter_mut() {
+                if d.parameters()
+                    .iter()
+                    .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
+                {
+                    d.set_parameter(crate::tuning::ROTOR_SPEED_PARAMETER, omega_rotor)
+                        .map_err(|e| RunError::Objective {
+                            analysis: a.name.clone(),
+                            reason: e.to_string(),
+                        })?;
+                }
+            }
+            let (z0, _) = base_loop
+                .response(model, &built.refs(&base.members), &w, om)
+                .map_err(|e| loop_err(a, e))?;
+            let index = PerformanceIndex::new_flat(
+                w_sensors.clone(),
+                ParameterWeights::zero(0),
+                &[1.0],
+                &z0,
+            )
+            .map_err(|e| RunError::Objective {
+                analysis: a.name.clone(),
+                reason: e.to_string(),
+            })?;
+            let mut push = |label: String, z: &[c64]| -> Result<(), RunError> {
+                let v = index
+                    .evaluate_flat(z, &[])
+                    .map_err(|e| RunError::Objective {
+                        analysis: a.name.clone(),
+                        reason: e.to_string(),
+                    })?;
+                let rpm = omega_rotor * 60.0 / (2.0 * PI);
+                table.rows.push(vec![
+                    CsvCell::Text(lc.name.clone()),
+                    CsvCell::Text(label.clone()),
+                    CsvCell::Real(rpm),
+                    CsvCell::Real(om / (2.0 * PI)),
+                    CsvCell::Real(v.j),
+                    CsvCell::Real(v.j0),
+                    CsvCell::Real(v.pi_percent),
+                ]);
+                records.push(RpmRecord {
+                    load_case: lc.name.clone(),
+                    devices: label,
+                    rpm,
+                    freq_hz: om / (2.0 * PI),
+                    j: v.j,
+                    j0: v.j0,
+                    pi_percent: v.pi_percent,
+                });
+                Ok(())
+            };
+            push("nominal".into(), &z0)?;
+            for (c, l) in sets.iter().zip(&set_loops) {
+                let (z, _) = l
+                    .response(model, &built.refs(&c.members), &w, om)
+                    .map_err(|e| loop_err(a, e))?;
+                push(c.label.join("+"), &z)?;
+            }
+        }
+    }
+    // Back to the nominal rotor speed.
+    for d in built.devices.iter_mut() {
+        if d.parameters()
+            .iter()
+            .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
+        {
+            let _ = d.set_parameter(crate::tuning::ROTOR_SPEED_PARAMETER, omega0);
         }
     }
     Ok((records, table))
@@ -488,14 +959,26 @@ fn sweep(
 ) -> Result<(SweepSummary, CsvTable), RunError> {
     let plant = &model.plant;
     let (base, sets) = configs(model, a);
-    let mut table = CsvTable::new(["load_case", "devices", "freq_hz", "channel", "re", "im", "abs"]);
+    let mut table = CsvTable::new([
+        "load_case",
+        "devices",
+        "freq_hz",
+        "channel",
+        "re",
+        "im",
+        "abs",
+    ]);
     let mut peaks = Vec::new();
     let mut all = vec![base];
     all.extend(sets);
     for c in &all {
         let l = ClosedLoop::new(model, frf, &c.members, outputs).map_err(|e| loop_err(a, e))?;
         let refs = built.refs(&c.members);
-        let label = if c.label.is_empty() { "nominal".to_string() } else { c.label.join("+") };
+        let label = if c.label.is_empty() {
+            "nominal".to_string()
+        } else {
+            c.label.join("+")
+        };
         // Internal outputs of every device in the configuration (occupant body parts, beaters).
         let internals: Vec<(usize, String)> = c
             .members
@@ -512,16 +995,22 @@ fn sweep(
             let w = load_vector(lc, plant.n_inputs());
             let per_freq: Vec<Result<Responses, RunError>> = {
                 let eval = |&om: &f64| -> Result<Responses, RunError> {
-                    let (z, y) = l.response(model, &refs, &w, om).map_err(|e| loop_err(a, e))?;
+                    let (z, y) = l
+                        .response(model, &refs, &w, om)
+                        .map_err(|e| loop_err(a, e))?;
                     let mut acc = Vec::new();
                     for &di in &c.members {
                         if built.devices[di].internal_outputs().is_empty() {
                             continue;
                         }
-                        let yd = l.terminal_displacements(model, di, &y, om).map_err(|e| loop_err(a, e))?;
-                        let x = built.devices[di].internal_motion(om, &yd).map_err(|e| RunError::Objective {
-                            analysis: a.name.clone(),
-                            reason: format!("device '{}': {e}", model.devices[di].recipe.name),
+                        let yd = l
+                            .terminal_displacements(model, di, &y, om)
+                            .map_err(|e| loop_err(a, e))?;
+                        let x = built.devices[di].internal_motion(om, &yd).map_err(|e| {
+                            RunError::Objective {
+                                analysis: a.name.clone(),
+                                reason: format!("device '{}': {e}", model.devices[di].recipe.name),
+                            }
                         })?;
                         acc.extend(x.into_iter().map(|v| v * (-om * om)));
                     }
@@ -581,7 +1070,13 @@ fn sweep(
 fn stability_table(model: &Model, frf: &FrequencyResponse) -> (StabilityDetail, CsvTable) {
     let poles: Vec<c64> = frf.poles().iter().map(|p| p.value).collect();
     let v = stability(&poles, model.rigid_body_threshold_rad_s);
-    let mut table = CsvTable::new(["re_rad_s", "im_rad_s", "natural_freq_hz", "damping_ratio", "class"]);
+    let mut table = CsvTable::new([
+        "re_rad_s",
+        "im_rad_s",
+        "natural_freq_hz",
+        "damping_ratio",
+        "class",
+    ]);
     for p in rotorvib_ss::damp(&poles, model.rigid_body_threshold_rad_s) {
         table.rows.push(vec![
             CsvCell::Real(p.value.re),
@@ -602,7 +1097,11 @@ fn stability_table(model: &Model, frf: &FrequencyResponse) -> (StabilityDetail, 
             stable: v.stable,
             min_damping_ratio: v.min_damping_ratio,
             least_damped_freq_hz: v.least_damped.map(|p| p.natural_freq_hz),
-            unstable_poles: v.unstable.iter().map(|p| [p.value.re, p.value.im]).collect(),
+            unstable_poles: v
+                .unstable
+                .iter()
+                .map(|p| [p.value.re, p.value.im])
+                .collect(),
             rigid_body_poles: v.rigid_body.len(),
             rigid_body_threshold_hz: model.rigid_body_threshold_rad_s / (2.0 * PI),
         },

@@ -230,4 +230,34 @@ pub struct AnalysisSpec {
     pub log: Option<bool>,
     /// Sweep: output channels to record (default: the sensors, or every output).
     pub outputs: Option<Vec<Spanned<String>>>,
+    /// Tune: the device set whose treatments are tuned (default: the first set).
+    pub device_set: Option<Spanned<String>>,
+    /// Tune: the variables.
+    pub tune: Option<Vec<Spanned<TuneVarSpec>>>,
+    /// Robust tune and rpm: half-width of the rotor-speed band, percent of Ω₀ (default 5).
+    pub speed_band_percent: Option<Spanned<f64>>,
+    /// Robust tune and rpm: number of rotor speeds in the band (default 11).
+    pub samples: Option<Spanned<i64>>,
+    /// Robust tune: `worst` (default) or `mean` of J over the band.
+    pub statistic: Option<Spanned<String>>,
+    /// Tune: number of multi-start points (default 4; one variable uses a grid scan and Brent).
+    pub starts: Option<Spanned<i64>>,
+}
+
+/// One tuning variable: a device parameter with bounds.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneVarSpec {
+    /// Device name (a treatment of the tuned set).
+    pub device: Spanned<String>,
+    /// Parameter name (SI, unit in the name), e.g. `spring_stiffness_n_per_m`.
+    pub parameter: Spanned<String>,
+    /// Lower bound.
+    pub lower: Spanned<f64>,
+    /// Upper bound.
+    pub upper: Spanned<f64>,
+    /// Start (default: the device's value, i.e. its tuning formula where the scenario used one).
+    pub start: Option<Spanned<f64>>,
+    /// `log` (default, for masses and stiffnesses) or `linear`.
+    pub scale: Option<Spanned<String>>,
 }
