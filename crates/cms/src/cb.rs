@@ -429,7 +429,25 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         }
     }
     let rl = reduced.labels();
-    let red_eig = gen_eig(reduced.k.as_ref(), reduced.m.as_ref(), &name, &rl)?;
+    // K̂ is positive semidefinite in exact arithmetic, but a boundary that only carries
+    // rigid-body stiffness (a Guyan reduction of a free component to one node) makes it zero to
+    // rounding, with rounding-level negative eigenvalues. Shift by a rounding-level multiple of
+    // the unreduced component's K/M scale and shift back.
+    let red_eig = match gen_eig(reduced.k.as_ref(), reduced.m.as_ref(), &name, &rl) {
+        Ok(e) => e,
+        Err(CmsError::Singular { .. }) => {
+            let kmax = max_abs(component.k().as_ref());
+            let mmax = max_abs(component.m().as_ref()).max(f64::MIN_POSITIVE);
+            let delta = 1e3 * f64::EPSILON * (reduced.k.nrows() as f64) * kmax / mmax;
+            let shifted = &reduced.k + &reduced.m * faer::Scale(delta);
+            let mut e = gen_eig(shifted.as_ref(), reduced.m.as_ref(), &name, &rl)?;
+            for l in e.lambda.iter_mut() {
+                *l -= delta;
+            }
+            e
+        }
+        Err(e) => return Err(e),
+    };
     check.reduced_free_freq_hz = red_eig
         .lambda
         .iter()
@@ -453,6 +471,16 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         residual_freq_hz,
         check,
     })
+}
+
+fn max_abs(a: faer::MatRef<'_, f64>) -> f64 {
+    let mut m = 0.0f64;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            m = m.max(a[(i, j)].abs());
+        }
+    }
+    m
 }
 
 fn reason_not_coord(component: &Component, d: Dof) -> String {

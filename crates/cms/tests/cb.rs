@@ -376,3 +376,23 @@ fn massless_interior_dof() {
     let j = c.coord_index(Dof::new(2, 1)).unwrap();
     assert!(rel(u_red.abs(), full.shapes[(j, 1)].abs()) < 1e-10);
 }
+
+#[test]
+fn guyan_reduction_to_one_node_of_a_free_component_keeps_its_rigid_body_modes() {
+    // Reduced to one node with no modes, a free component is a rigid body: its reduced
+    // stiffness is zero to rounding, and the check must find six rigid-body modes and the
+    // full component's mass, not a "negative stiffness".
+    let c = component();
+    let r = craig_bampton(
+        &c,
+        &cfg(
+            parse_boundary("1 123456\n").unwrap(),
+            ModeSelection::Count(0),
+        ),
+    )
+    .unwrap();
+    assert_eq!(r.check.reduced_rigid_modes, 6);
+    assert!(r.check.reduced_free_freq_hz.iter().all(|&f| f < 1e-2));
+    let rel = r.check.rigid_mass_rel_error.unwrap();
+    assert!(rel < 1e-9, "rigid-body mass relative error {rel:e}");
+}
