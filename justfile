@@ -1,8 +1,12 @@
 # rotorvib recipes; CI (.ci/run) runs fmt-check, lint and test exactly as below.
 
-# Run the example job of the README.
+# Run the example scenario of the README.
 run:
-    cargo run --release -- frf --a scenarios/data/example-plant/A.mtx --b scenarios/data/example-plant/B.mtx --c scenarios/data/example-plant/C.mtx --d scenarios/data/example-plant/D.mtx --input-names scenarios/data/example-plant/inputs.txt --output-names scenarios/data/example-plant/outputs.txt --freq-hz 1,100,400 --log --out results/example-plant/frf.csv
+    cargo run --release -- run scenarios/example-plant.toml
+
+# The frequency response of the example plant's matrices.
+frf:
+    cargo run --release -- frf --a scenarios/data/example-plant/A.mtx --b scenarios/data/example-plant/B.mtx --c scenarios/data/example-plant/C.mtx --d scenarios/data/example-plant/D.mtx --input-names scenarios/data/example-plant/inputs.txt --output-names scenarios/data/example-plant/outputs.txt --freq-hz 1,100,400 --log --out results/example-plant-frf/frf.csv
 
 fmt:
     cargo fmt --all

@@ -1,12 +1,20 @@
 //! `rotorvib run`, `rotorvib check` and `rotorvib list`: TOML scenarios.
 
+#[path = "plots.rs"]
+mod plots;
+
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use rotorvib_assembly::{ANALYSIS_KINDS, Model, RunOptions, load_scenario, run as run_model};
-use rotorvib_ss::Parallelism;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rotorvib_assembly::run::{Progress, SweepData, run_with_progress};
+use rotorvib_assembly::{ANALYSIS_KINDS, Model, RunOptions, load_scenario};
+use rotorvib_io::{FunctionType, Uff58Axis, Uff58Record, UffDirection};
+use rotorvib_ss::{Parallelism, Quantity};
 use std::fs;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// The file that marks a folder as rotorvib results; only such folders are replaced.
 pub const MARKER: &str = ".rotorvib-results";
@@ -16,7 +24,7 @@ pub const MARKER: &str = ".rotorvib-results";
 pub struct RunArgs {
     /// The scenario file.
     scenario: PathBuf,
-    /// Result folder (default: results/<scenario name>/).
+    /// Result folder (default: the folder results/NAME/, NAME being the scenario name).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Worker threads (default: all cores); results do not depend on it.
@@ -152,9 +160,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
             Parallelism::Rayon
         },
     };
+    let bar = RunProgress::new(t0);
     let output = pool
-        .install(|| run_model(&model, &opts))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", args.scenario.display()))?;
+        .install(|| run_with_progress(&model, &opts, &|p| bar.report(p)))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.scenario.display()));
+    bar.finish();
+    let output = output?;
 
     let parent = dest
         .parent()
@@ -175,6 +186,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
     fs::write(tmp.0.join("summary.json"), json + "\n").context("cannot write summary.json")?;
     for (name, table) in &output.tables {
         rotorvib_io::write_csv(tmp.0.join(name), table)?;
+    }
+    let plots = plots::write_plots(&tmp.0, &output.summary, &output.sweeps)?;
+    for s in &output.sweeps {
+        let name = format!("{}.uff", s.analysis);
+        rotorvib_io::write_uff58(tmp.0.join(&name), &uff_records(s))
+            .with_context(|| format!("cannot write {name}"))?;
     }
     fs::write(
         tmp.0.join(MARKER),
@@ -199,10 +216,180 @@ pub fn run(args: &RunArgs) -> Result<()> {
         println!("  {l}");
     }
     println!(
-        "wrote {} ({} tables) in {:.2} s",
+        "wrote {} ({} tables, {} plots, {} UFF files) in {:.2} s",
         dest.display(),
         output.tables.len(),
+        plots.len(),
+        output.sweeps.len(),
         t0.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// A progress bar on stderr, shown only when stderr is a terminal and the run has lasted more
+/// than a second (tests and CI, whose stderr is a pipe, never see escape codes).
+struct RunProgress {
+    bar: ProgressBar,
+    start: Instant,
+    terminal: bool,
+    shown: AtomicBool,
+}
+
+impl RunProgress {
+    fn new(start: Instant) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(1), ProgressDrawTarget::hidden());
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg:30} [{bar:30}] {pos}/{len} {elapsed_precise}")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        Self {
+            bar,
+            start,
+            terminal: std::io::stderr().is_terminal(),
+            shown: AtomicBool::new(false),
+        }
+    }
+
+    fn report(&self, p: Progress<'_>) {
+        match p {
+            Progress::Analysis {
+                index,
+                count,
+                name,
+                steps,
+            } => {
+                self.bar.set_length(steps);
+                self.bar.set_position(0);
+                self.bar
+                    .set_message(format!("[{}/{count}] {name}", index + 1));
+            }
+            Progress::Step { n } => self.bar.inc(n),
+        }
+        if self.terminal
+            && self.start.elapsed() > Duration::from_secs(1)
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.bar.enable_steady_tick(Duration::from_millis(200));
+        }
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// Keeps printable ASCII (UFF text fields), at most `max` characters.
+fn ascii(s: &str, max: usize) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_graphic() || c == ' ' {
+                c
+            } else {
+                '?'
+            }
+        })
+        .take(max)
+        .collect()
+}
+
+fn uff_ordinate(q: Quantity) -> Uff58Axis {
+    let general = |label: &str, units: &str| Uff58Axis {
+        data_type: 1,
+        length_exp: 0,
+        force_exp: 0,
+        temperature_exp: 0,
+        label: label.to_string(),
+        units: units.to_string(),
+    };
+    match q {
+        Quantity::Acceleration => Uff58Axis::acceleration_m_s2(),
+        Quantity::Velocity => Uff58Axis::velocity_m_s(),
+        Quantity::Displacement => Uff58Axis::displacement_m(),
+        Quantity::Force => Uff58Axis::force_n(),
+        Quantity::Moment => Uff58Axis::moment_n_m(),
+        Quantity::Rotation => general("Rotation", "rad"),
+        Quantity::AngularVelocity => general("Angular velocity", "rad/s"),
+        Quantity::AngularAcceleration => general("Angular accel.", "rad/s^2"),
+        Quantity::Signal => Uff58Axis::dimensionless(),
+    }
+}
+
+fn uff_direction(axis: &str, q: Quantity) -> UffDirection {
+    let rot = matches!(
+        q,
+        Quantity::Rotation | Quantity::AngularVelocity | Quantity::AngularAcceleration
+    );
+    match (axis, rot) {
+        ("x", false) => UffDirection::PLUS_X,
+        ("y", false) => UffDirection::PLUS_Y,
+        ("z", false) => UffDirection::PLUS_Z,
+        ("x", true) => UffDirection::PLUS_RX,
+        ("y", true) => UffDirection::PLUS_RY,
+        ("z", true) => UffDirection::PLUS_RZ,
+        _ => UffDirection::SCALAR,
+    }
+}
+
+/// One dataset-58 record per (configuration, load case, channel) of a sweep, in the order of
+/// [`SweepData::curves`]: function type 0 (general: the response to the load case's forces, not
+/// an FRF), response node = the channel's 1-based position in the sweep, reference node and
+/// load-case number = the load case's 1-based position, version = the configuration's 1-based
+/// position (1 = nominal); the ID lines name the analysis, channel, configuration and load case.
+fn uff_records(s: &SweepData) -> Vec<Uff58Record> {
+    let mut channels: Vec<&str> = Vec::new();
+    let mut cases: Vec<&str> = Vec::new();
+    let mut configs: Vec<&str> = Vec::new();
+    for c in &s.curves {
+        for (list, v) in [
+            (&mut channels, &c.channel),
+            (&mut cases, &c.load_case),
+            (&mut configs, &c.devices),
+        ] {
+            if !list.contains(&v.as_str()) {
+                list.push(v);
+            }
+        }
+    }
+    let pos = |list: &[&str], v: &str| list.iter().position(|x| *x == v).unwrap_or(0) + 1;
+    s.curves
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let lc = pos(&cases, &c.load_case);
+            Uff58Record {
+                id_lines: [
+                    ascii(
+                        &format!(
+                            "{}: {} / {} / {}",
+                            s.analysis, c.channel, c.devices, c.load_case
+                        ),
+                        80,
+                    ),
+                    ascii(&format!("channel {}", c.channel), 80),
+                    ascii(&format!("devices {}", c.devices), 80),
+                    ascii(&format!("load case {}", c.load_case), 80),
+                    ascii(&format!("rotorvib {}", env!("CARGO_PKG_VERSION")), 80),
+                ],
+                function_type: FunctionType::General,
+                function_id: k as i32 + 1,
+                version: pos(&configs, &c.devices) as i32,
+                load_case: lc as i32,
+                response_entity: "RESP".into(),
+                response_node: pos(&channels, &c.channel) as i64,
+                response_direction: uff_direction(&c.axis, c.quantity),
+                reference_entity: "LOAD".into(),
+                reference_node: lc as i64,
+                reference_direction: UffDirection::SCALAR,
+                abscissa: Uff58Axis::frequency_hz(),
+                ordinate: uff_ordinate(c.quantity),
+                denominator: Uff58Axis::none(),
+                z_axis: Uff58Axis::none(),
+                z_value: 0.0,
+                freq_hz: s.freq_hz.clone(),
+                values: c.values.clone(),
+            }
+        })
+        .collect()
 }

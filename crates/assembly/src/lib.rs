@@ -10,7 +10,9 @@
 //!   poles, in state space from the devices' realizations;
 //! - [`mod@run`]: the analyses, returning `summary.json` and one table per analysis;
 //! - [`tuning`]: tuning device parameters on cached plant blocks;
-//! - [`structure`]: the TOML schema of finite-element structures.
+//! - [`structure`]: the TOML schema of finite-element structures, also a scenario's plant
+//!   (`[plant] kind = "structure"`);
+//! - [`modes`]: the `modes` analysis of a structure plant (full and Craig–Bampton modes).
 //!
 //! This crate is the only one that knows TOML. It reads model files through `rotorvib-io` and
 //! writes nothing: the binary writes the results.
@@ -20,6 +22,7 @@ pub mod devices;
 pub mod diag;
 pub mod loops;
 pub mod model;
+pub mod modes;
 pub mod run;
 pub mod schema;
 pub mod structure;

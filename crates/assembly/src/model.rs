@@ -6,6 +6,7 @@
 use crate::devices::{DeviceRecipe, PRESETS};
 use crate::diag::{Diagnostic, Diagnostics, format_diagnostics};
 use crate::schema::{AnalysisSpec, ChannelSpec, DeviceSpec, PlantSpec, ScenarioSpec};
+use crate::structure::{StructureError, StructureModel, load_structure, structure_plant};
 use faer::{Mat, c64};
 use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
 use rotorvib_human::CushionConfig;
@@ -101,6 +102,12 @@ pub enum AnalysisKind {
         /// Number of rotor speeds.
         samples: usize,
     },
+    /// Normal modes of a structure plant: the full model, then its Craig–Bampton reductions
+    /// (see [`crate::modes::modes_table`]).
+    Modes {
+        /// Fixed-interface mode counts of the reductions tabulated after the full model.
+        cb_modes: Vec<usize>,
+    },
 }
 
 /// A tuning study.
@@ -126,6 +133,7 @@ impl AnalysisKind {
             AnalysisKind::Tune(t) if t.robust.is_some() => "robust-tune",
             AnalysisKind::Tune(_) => "tune",
             AnalysisKind::Rpm { .. } => "rpm",
+            AnalysisKind::Modes { .. } => "modes",
         }
     }
 }
@@ -174,6 +182,8 @@ pub struct Model {
     pub rotor: Rotor,
     /// The nominal plant.
     pub plant: StateSpace,
+    /// The structure a `kind = "structure"` plant was exported from (for the `modes` analysis).
+    pub structure: Option<StructureModel>,
     /// Each output channel's axis (x, y, z or a named direction).
     pub output_axes: Vec<String>,
     /// Rigid-body threshold, rad/s.
@@ -200,7 +210,7 @@ impl Model {
 }
 
 /// The analysis kinds a scenario may name, with their keys (for `rotorvib list`).
-pub const ANALYSIS_KINDS: [(&str, &str); 6] = [
+pub const ANALYSIS_KINDS: [(&str, &str); 7] = [
     (
         "tune",
         "tune device parameters on J at the load frequency; keys: device_set, tune = [{ device, parameter, lower, upper, start, scale }], load_cases, starts",
@@ -224,6 +234,10 @@ pub const ANALYSIS_KINDS: [(&str, &str); 6] = [
     (
         "stability",
         "poles, natural frequencies, damping ratios and the verdict (rigid-body poles apart)",
+    ),
+    (
+        "modes",
+        "normal modes of a structure plant, full and Craig–Bampton reduced; keys: cb_modes = [N, …] (default [])",
     ),
 ];
 
@@ -277,6 +291,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
     let analyses = validate_analyses(
         &spec,
         &built.channels,
+        built.structure.as_ref(),
         &load_cases,
         &sensors,
         &device_sets,
@@ -294,6 +309,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         file: file.to_path_buf(),
         rotor: rotor.expect("validated"),
         plant,
+        structure: built.structure,
         output_axes: built.axes,
         rigid_body_threshold_rad_s: built.rigid_rad_s,
         load_cases,
@@ -852,6 +868,7 @@ struct BuiltPlant {
     channels: PlantChannels,
     axes: Vec<String>,
     rigid_rad_s: f64,
+    structure: Option<StructureModel>,
 }
 
 fn build_plant(
@@ -868,16 +885,30 @@ fn build_plant(
         },
         axes: Vec::new(),
         rigid_rad_s: 2.0 * PI * 0.01,
+        structure: None,
     };
-    if p.kind.get_ref() != "state-space" {
-        d.at(
-            &p.kind.span(),
-            format!(
-                "plant.kind '{}' is not known (supported: \"state-space\")",
-                p.kind.get_ref()
-            ),
-        );
-        return built;
+    match p.kind.get_ref().as_str() {
+        "state-space" => {
+            if let Some(s) = &p.structure {
+                d.at(
+                    &s.span(),
+                    "plant.structure belongs to kind = \"structure\"; a state-space plant takes a, b, c (or mat) and its channels",
+                );
+            }
+        }
+        "structure" => {
+            build_structure_plant(p, whole, base, d, &mut built);
+            return built;
+        }
+        other => {
+            d.at(
+                &p.kind.span(),
+                format!(
+                    "plant.kind '{other}' is not known (supported: \"state-space\", \"structure\")"
+                ),
+            );
+            return built;
+        }
     }
     let need = |m: &Option<Spanned<String>>, key: &str, d: &mut Diagnostics| -> Option<Mat<f64>> {
         match m {
@@ -1044,6 +1075,149 @@ fn build_plant(
     }
 }
 
+/// `[plant] kind = "structure"`: reads and validates the structure file, exports its modal
+/// plant and takes its channels. Problems inside the structure file are reported with the
+/// structure file's own `file:line:col`, anchored at the scenario's `structure` key.
+fn build_structure_plant(
+    p: &PlantSpec,
+    whole: &Spanned<PlantSpec>,
+    base: &Path,
+    d: &mut Diagnostics,
+    built: &mut BuiltPlant,
+) {
+    let state_space_keys = [
+        ("a", p.a.as_ref().map(|s| s.span())),
+        ("b", p.b.as_ref().map(|s| s.span())),
+        ("c", p.c.as_ref().map(|s| s.span())),
+        ("d", p.d.as_ref().map(|s| s.span())),
+        ("mat", p.mat.as_ref().map(|s| s.span())),
+        (
+            "inputs",
+            p.inputs.as_ref().and_then(|v| v.first()).map(|s| s.span()),
+        ),
+        (
+            "outputs",
+            p.outputs.as_ref().and_then(|v| v.first()).map(|s| s.span()),
+        ),
+        ("inputs_file", p.inputs_file.as_ref().map(|s| s.span())),
+        ("outputs_file", p.outputs_file.as_ref().map(|s| s.span())),
+    ];
+    for (key, span) in state_space_keys {
+        if let Some(span) = span {
+            d.at(
+                &span,
+                format!(
+                    "plant.{key} belongs to a state-space plant; a structure plant takes its matrices and channels from the structure file"
+                ),
+            );
+        }
+    }
+    let rigid_hz = p
+        .rigid_body_threshold_hz
+        .as_ref()
+        .map(|v| positive_finite(d, v, "plant.rigid_body_threshold_hz"));
+    let Some(rel) = &p.structure else {
+        d.at(
+            &whole.span(),
+            "plant.structure is missing: a structure plant needs structure = \"file.toml\"",
+        );
+        return;
+    };
+    let path = base.join(rel.get_ref());
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) => {
+            d.at(
+                &rel.span(),
+                format!("plant.structure: cannot read {}: {e}", path.display()),
+            );
+            return;
+        }
+    };
+    let model = match load_structure(&path, &text) {
+        Ok(m) => m,
+        Err(e) => {
+            report_structure_error(&e, &rel.span(), d);
+            return;
+        }
+    };
+    built.rigid_rad_s = 2.0
+        * PI
+        * match rigid_hz {
+            Some(Some(hz)) => hz,
+            Some(None) => 0.01,
+            None => model.rigid_threshold_hz,
+        };
+    // The channels are known from the file even if the export fails, so that every reference
+    // to them is still checked.
+    built.channels = PlantChannels {
+        inputs: model
+            .inputs
+            .iter()
+            .map(|i| Channel {
+                name: i.name.clone(),
+                quantity: match i.load {
+                    rotorvib_cms::Load::Force(_) => Quantity::Force,
+                    rotorvib_cms::Load::Moment(_) => Quantity::Moment,
+                },
+            })
+            .collect(),
+        outputs: model
+            .outputs
+            .iter()
+            .map(|o| {
+                let rot = matches!(o.kind, rotorvib_cms::OutputKind::Rotation { .. });
+                Channel {
+                    name: o.name.clone(),
+                    quantity: match (o.measure, rot) {
+                        (rotorvib_cms::Measure::Displacement, false) => Quantity::Displacement,
+                        (rotorvib_cms::Measure::Velocity, false) => Quantity::Velocity,
+                        (rotorvib_cms::Measure::Acceleration, false) => Quantity::Acceleration,
+                        (rotorvib_cms::Measure::Displacement, true) => Quantity::Rotation,
+                        (rotorvib_cms::Measure::Velocity, true) => Quantity::AngularVelocity,
+                        (rotorvib_cms::Measure::Acceleration, true) => {
+                            Quantity::AngularAcceleration
+                        }
+                    },
+                }
+            })
+            .collect(),
+    };
+    built.axes = model.output_axes.clone();
+    match structure_plant(&model) {
+        Ok((ss, axes)) => {
+            built.channels = PlantChannels {
+                inputs: ss.inputs().to_vec(),
+                outputs: ss.outputs().to_vec(),
+            };
+            built.axes = axes;
+            built.plant = Some(ss);
+        }
+        Err(e) => report_structure_error(&e, &rel.span(), d),
+    }
+    built.structure = Some(model);
+}
+
+/// One scenario diagnostic per problem of a structure file, at the scenario's `structure` key,
+/// each message carrying the structure file's own place.
+fn report_structure_error(e: &StructureError, at: &std::ops::Range<usize>, d: &mut Diagnostics) {
+    match e {
+        StructureError::Invalid { file, items } => {
+            for it in items {
+                let place = it
+                    .place
+                    .map(|p| format!(":{}:{}", p.line, p.col))
+                    .unwrap_or_default();
+                d.at(
+                    at,
+                    format!("plant.structure: {}{place}: {}", file.display(), it.message),
+                );
+            }
+        }
+        other => d.at(at, format!("plant.structure: {other}")),
+    }
+}
+
 fn validate_loads(
     spec: &ScenarioSpec,
     plant: &PlantChannels,
@@ -1185,9 +1359,11 @@ fn validate_sensors(
     out
 }
 
+#[allow(clippy::too_many_arguments)]
 fn validate_analyses(
     spec: &ScenarioSpec,
     plant: &PlantChannels,
+    structure: Option<&StructureModel>,
     loads: &[LoadCase],
     sensors: &[Sensor],
     sets: &[DeviceSet],
@@ -1259,6 +1435,7 @@ fn validate_analyses(
                 Some(AnalysisKind::Harmonic)
             }
             "stability" => Some(AnalysisKind::Stability),
+            "modes" => validate_modes(spec, a, name, structure, d),
             "rpm" => {
                 let halfwidth = band_fraction(a, name, d);
                 let samples = sample_count(a, name, d);
@@ -1383,6 +1560,12 @@ fn validate_analyses(
                 None
             }
         };
+        if let (Some(c), false) = (&a.cb_modes, a.kind.get_ref() == "modes") {
+            d.at(
+                &c.span(),
+                format!("analysis '{name}': cb_modes belongs to a modes analysis"),
+            );
+        }
         if let Some(kind) = kind {
             out.push(Analysis {
                 name: name.clone(),
@@ -1393,6 +1576,58 @@ fn validate_analyses(
         }
     }
     out
+}
+
+fn validate_modes(
+    spec: &ScenarioSpec,
+    a: &AnalysisSpec,
+    name: &str,
+    structure: Option<&StructureModel>,
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    if spec.plant.get_ref().kind.get_ref() != "structure" {
+        d.at(
+            &a.kind.span(),
+            format!(
+                "analysis '{name}': a modes analysis needs a structure plant ([plant] kind = \"structure\")"
+            ),
+        );
+        return None;
+    }
+    let mut cb_modes = Vec::new();
+    if let Some(c) = &a.cb_modes {
+        for &n in c.get_ref() {
+            if !(0..=100_000).contains(&n) {
+                d.at(
+                    &c.span(),
+                    format!("analysis '{name}': cb_modes entries must be mode counts between 0 and 100000, got {n}"),
+                );
+                return None;
+            }
+            if cb_modes.contains(&(n as usize)) {
+                d.at(
+                    &c.span(),
+                    format!("analysis '{name}': cb_modes lists {n} twice"),
+                );
+                return None;
+            }
+            cb_modes.push(n as usize);
+        }
+        if let Some(s) = structure
+            && !cb_modes.is_empty()
+            && !s.has_reductions()
+        {
+            d.at(
+                &c.span(),
+                format!(
+                    "analysis '{name}': cb_modes needs a component with a [components.cb] table (its boundary) in {}",
+                    s.file.display()
+                ),
+            );
+            return None;
+        }
+    }
+    Some(AnalysisKind::Modes { cb_modes })
 }
 
 fn band_fraction(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -> Option<f64> {

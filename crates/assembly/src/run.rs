@@ -11,7 +11,7 @@ use rotorvib_devices::Device;
 use rotorvib_io::{CsvCell, CsvTable};
 use rotorvib_objective::ParameterWeights;
 use rotorvib_objective::{PerformanceIndex, SensorWeights};
-use rotorvib_ss::{FrequencyResponse, FrfOptions, Parallelism, SsError, stability};
+use rotorvib_ss::{FrequencyResponse, FrfOptions, Parallelism, Quantity, SsError, stability};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -20,6 +20,9 @@ use thiserror::Error;
 /// A run that could not complete.
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// A modes analysis failed (its message names the analysis).
+    #[error(transparent)]
+    Modes(#[from] crate::modes::ModesError),
     /// The plant's frequency response failed (a load frequency on a pole, for instance).
     #[error("analysis '{analysis}': {source}")]
     Plant {
@@ -92,6 +95,9 @@ pub struct AnalysisSummary {
     /// Rpm: J and PI over the rotor-speed band.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rpm: Option<Vec<RpmRecord>>,
+    /// Modes: the first elastic frequencies of the full and reduced structure models.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<crate::modes::ModesSummary>,
 }
 
 /// The result of a tuning study.
@@ -266,6 +272,64 @@ pub struct RunOutput {
     pub tables: Vec<(String, CsvTable)>,
     /// A terminal summary: one line per load case and device set.
     pub lines: Vec<String>,
+    /// The complex responses of every sweep analysis, in file order (for plots and UFF files).
+    pub sweeps: Vec<SweepData>,
+}
+
+/// The complex responses of one sweep analysis.
+///
+/// For each configuration (`nominal`, then each device set), load case and channel, the
+/// steady-state peak phasor z(ω) of the channel under the load case's harmonic forces at every
+/// frequency: the same numbers as the analysis's CSV table (`re`, `im`), unrounded.
+#[derive(Debug, Clone)]
+pub struct SweepData {
+    /// The analysis name.
+    pub analysis: String,
+    /// The frequencies, Hz, ascending.
+    pub freq_hz: Vec<f64>,
+    /// One curve per configuration, load case and channel.
+    pub curves: Vec<SweepCurve>,
+}
+
+/// One response curve of a sweep: one configuration, load case and channel.
+#[derive(Debug, Clone)]
+pub struct SweepCurve {
+    /// Configuration: `nominal` or the treatments joined by `+`.
+    pub devices: String,
+    /// Load case.
+    pub load_case: String,
+    /// Channel: a plant output, or a device's internal output `device.part.az`.
+    pub channel: String,
+    /// The channel's quantity (device internal outputs are accelerations).
+    pub quantity: Quantity,
+    /// Its direction (`x`, `y`, `z`, or `-` when unknown).
+    pub axis: String,
+    /// Whether the channel is a device's internal output rather than a plant output.
+    pub internal: bool,
+    /// Peak phasor per frequency (SI units of `quantity`), same length as `freq_hz`.
+    pub values: Vec<c64>,
+}
+
+/// Progress of a run, reported to a [`run_with_progress`] observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress<'a> {
+    /// Analysis `index` (0-based) of `count`, named `name`, starts; it has `steps` steps
+    /// (frequency evaluations for a sweep, 1 otherwise).
+    Analysis {
+        /// 0-based position in the scenario.
+        index: usize,
+        /// Number of analyses.
+        count: usize,
+        /// Its name.
+        name: &'a str,
+        /// Its steps.
+        steps: u64,
+    },
+    /// `n` steps of the current analysis are done (called from worker threads).
+    Step {
+        /// Steps done since the last report.
+        n: u64,
+    },
 }
 
 /// How a run is carried out.
@@ -288,6 +352,18 @@ fn load_vector(lc: &LoadCase, m: usize) -> Vec<c64> {
 /// # Errors
 /// [`RunError`] naming the analysis when the plant cannot be evaluated where asked.
 pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
+    run_with_progress(model_in, opts, &|_| {})
+}
+
+/// [`run`], reporting its progress to `progress` (called from worker threads during sweeps).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_progress(
+    model_in: &Model,
+    opts: &RunOptions,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<RunOutput, RunError> {
     // Tuning analyses write their optimum into the device recipes for the analyses after them.
     let mut model_owned = model_in.clone();
     let model = &mut model_owned;
@@ -310,9 +386,23 @@ pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
         },
         tables: Vec::new(),
         lines: Vec::new(),
+        sweeps: Vec::new(),
     };
     let analyses = model.analyses.clone();
-    for a in &analyses {
+    for (index, a) in analyses.iter().enumerate() {
+        let steps = match &a.kind {
+            AnalysisKind::Sweep { omegas_rad_s, .. } => {
+                let (_, sets) = configs(model, a);
+                (omegas_rad_s.len() * a.load_cases.len() * (sets.len() + 1)) as u64
+            }
+            _ => 1,
+        };
+        progress(Progress::Analysis {
+            index,
+            count: analyses.len(),
+            name: &a.name,
+            steps,
+        });
         let table_name = format!("{}.csv", a.name);
         let mut summary = AnalysisSummary {
             name: a.name.clone(),
@@ -323,6 +413,7 @@ pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
             stability: None,
             tuning: None,
             rpm: None,
+            modes: None,
         };
         let table = match &a.kind {
             AnalysisKind::Harmonic => {
@@ -333,9 +424,20 @@ pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
             AnalysisKind::Sweep {
                 omegas_rad_s,
                 outputs,
+                ..
             } => {
-                let (s, table) = sweep(model, a, &frf, &built, omegas_rad_s, outputs, opts)?;
+                let (s, table, data) = sweep(
+                    model,
+                    a,
+                    &frf,
+                    &built,
+                    omegas_rad_s,
+                    outputs,
+                    opts,
+                    progress,
+                )?;
                 summary.sweep = Some(s);
+                out.sweeps.push(data);
                 table
             }
             AnalysisKind::Stability => {
@@ -366,7 +468,15 @@ pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
                 summary.rpm = Some(s);
                 table
             }
+            AnalysisKind::Modes { .. } => {
+                let (m, table) = crate::modes::modes_table(model, a)?;
+                summary.modes = Some(m);
+                table
+            }
         };
+        if !matches!(a.kind, AnalysisKind::Sweep { .. }) {
+            progress(Progress::Step { n: 1 });
+        }
         out.summary.analyses.push(summary);
         out.tables.push((table_name, table));
     }
@@ -956,8 +1066,14 @@ fn sweep(
     omegas: &[f64],
     outputs: &[usize],
     opts: &RunOptions,
-) -> Result<(SweepSummary, CsvTable), RunError> {
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<(SweepSummary, CsvTable, SweepData), RunError> {
     let plant = &model.plant;
+    let mut data = SweepData {
+        analysis: a.name.clone(),
+        freq_hz: omegas.iter().map(|w| w / (2.0 * PI)).collect(),
+        curves: Vec::new(),
+    };
     let (base, sets) = configs(model, a);
     let mut table = CsvTable::new([
         "load_case",
@@ -1014,6 +1130,7 @@ fn sweep(
                         })?;
                         acc.extend(x.into_iter().map(|v| v * (-om * om)));
                     }
+                    progress(Progress::Step { n: 1 });
                     Ok((z, acc))
                 };
                 match opts.parallelism {
@@ -1026,11 +1143,33 @@ fn sweep(
                 .map(|&o| plant.outputs()[o].name.clone())
                 .chain(internals.iter().map(|(_, n)| n.clone()))
                 .collect();
+            let first = data.curves.len();
+            for (i, n) in names.iter().enumerate() {
+                let internal = i >= outputs.len();
+                data.curves.push(SweepCurve {
+                    devices: label.clone(),
+                    load_case: lc.name.clone(),
+                    channel: n.clone(),
+                    quantity: if internal {
+                        Quantity::Acceleration
+                    } else {
+                        plant.outputs()[outputs[i]].quantity
+                    },
+                    axis: if internal {
+                        "z".to_string()
+                    } else {
+                        model.output_axes[outputs[i]].clone()
+                    },
+                    internal,
+                    values: Vec::with_capacity(omegas.len()),
+                });
+            }
             let mut best = vec![(0.0f64, 0.0f64); names.len()];
             for (k, r) in per_freq.into_iter().enumerate() {
                 let (z, acc) = r?;
                 let f_hz = omegas[k] / (2.0 * PI);
                 for (i, v) in z.iter().chain(&acc).enumerate() {
+                    data.curves[first + i].values.push(*v);
                     if v.norm() > best[i].0 {
                         best[i] = (v.norm(), f_hz);
                     }
@@ -1064,6 +1203,7 @@ fn sweep(
             peaks,
         },
         table,
+        data,
     ))
 }
 

@@ -136,8 +136,11 @@ pub struct RotorSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSpec {
-    /// `"state-space"`.
+    /// `"state-space"` (matrices from files) or `"structure"` (a structure file).
     pub kind: Spanned<String>,
+    /// Structure plant: the structure file (docs/structure-format.md), relative to the scenario
+    /// file. Its `[[forces]]` are the plant's inputs, its `[[sensors]]` its outputs.
+    pub structure: Option<Spanned<String>>,
     /// A (n×n): `file.mtx` or `file.op4:NAME`, relative to the scenario file.
     pub a: Option<Spanned<String>>,
     /// B (n×m).
@@ -156,7 +159,8 @@ pub struct PlantSpec {
     pub inputs_file: Option<Spanned<String>>,
     /// A CSV file `name,quantity[,axis]` with the output channels (instead of `outputs`).
     pub outputs_file: Option<Spanned<String>>,
-    /// Poles below this natural frequency (Hz) are rigid-body poles (default 0.01 Hz).
+    /// Poles below this natural frequency (Hz) are rigid-body poles (default 0.01 Hz, or the
+    /// structure's `rigid_threshold_hz` for a structure plant).
     pub rigid_body_threshold_hz: Option<Spanned<f64>>,
 }
 
@@ -216,7 +220,7 @@ pub struct SensorSpec {
 pub struct AnalysisSpec {
     /// Unique name; names the CSV file.
     pub name: Spanned<String>,
-    /// `harmonic`, `sweep` or `stability`.
+    /// `harmonic`, `sweep`, `stability`, `tune`, `robust-tune`, `rpm` or `modes`.
     pub kind: Spanned<String>,
     /// Load cases to run (default: all).
     pub load_cases: Option<Vec<Spanned<String>>>,
@@ -242,6 +246,9 @@ pub struct AnalysisSpec {
     pub statistic: Option<Spanned<String>>,
     /// Tune: number of multi-start points (default 4; one variable uses a grid scan and Brent).
     pub starts: Option<Spanned<i64>>,
+    /// Modes (structure plants): the Craig–Bampton mode counts tabulated after the full model
+    /// (default none).
+    pub cb_modes: Option<Spanned<Vec<i64>>>,
 }
 
 /// One tuning variable: a device parameter with bounds.
