@@ -424,58 +424,37 @@ fn norm1(a: MatRef<'_, f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Real eigendecomposition of `a` with the real eigenvector matrix (packed `[v_r, v_i]`).
-/// Real and imaginary parts of the eigenvalues and the packed real eigenvector matrix.
-type RealEigen = (Vec<f64>, Vec<f64>, Mat<f64>);
-
-/// [`RealEigen`] with the left eigenvector matrix as well.
-type RealEigenLr = (Vec<f64>, Vec<f64>, Mat<f64>, Mat<f64>);
-
-fn real_eigen(a: MatRef<'_, f64>) -> Result<RealEigen, SsError> {
-    let n = a.nrows();
-    let mut u = Mat::<f64>::zeros(n, n);
-    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
-    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-    if n > 0 {
-        let par = Par::Seq;
-        let scratch = faer::linalg::evd::evd_scratch::<f64>(
-            n,
-            faer::linalg::evd::ComputeEigenvectors::No,
-            faer::linalg::evd::ComputeEigenvectors::Yes,
-            par,
-            Default::default(),
-        );
-        let mut mem = MemBuffer::new(scratch);
-        faer::linalg::evd::evd_real(
-            a,
-            s_re.as_mut(),
-            s_im.as_mut(),
-            None,
-            Some(u.as_mut()),
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|_| SsError::EigenFailed { n })?;
-    }
-    let re = (0..n).map(|i| s_re[i]).collect();
-    let im = (0..n).map(|i| s_im[i]).collect();
-    Ok((re, im, u))
+/// faer's real eigensolver on `a` (sequential): real and imaginary parts of the eigenvalues and,
+/// where asked, the right and left eigenvector matrices, packed `[v_r, v_i]` per conjugate pair.
+struct RealEvd {
+    re: Vec<f64>,
+    im: Vec<f64>,
+    right: Option<Mat<f64>>,
+    left: Option<Mat<f64>>,
 }
 
-/// Real eigendecomposition with right and left eigenvector matrices (both packed `[v_r, v_i]`).
-fn real_eigen_lr(a: MatRef<'_, f64>) -> Result<RealEigenLr, SsError> {
+fn real_evd(a: MatRef<'_, f64>, right: bool, left: bool) -> Result<RealEvd, SsError> {
+    use faer::linalg::evd::ComputeEigenvectors as Want;
     let n = a.nrows();
-    let mut ur = Mat::<f64>::zeros(n, n);
-    let mut ul = Mat::<f64>::zeros(n, n);
+    if n != a.ncols() {
+        return Err(SsError::Dimension {
+            name: "A",
+            rows: n,
+            cols: a.ncols(),
+            expected: "square".into(),
+        });
+    }
+    let mut ur = right.then(|| Mat::<f64>::zeros(n, n));
+    let mut ul = left.then(|| Mat::<f64>::zeros(n, n));
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
     let mut s_im = faer::diag::Diag::<f64>::zeros(n);
     if n > 0 {
         let par = Par::Seq;
+        let want = |w: bool| if w { Want::Yes } else { Want::No };
         let scratch = faer::linalg::evd::evd_scratch::<f64>(
             n,
-            faer::linalg::evd::ComputeEigenvectors::Yes,
-            faer::linalg::evd::ComputeEigenvectors::Yes,
+            want(left),
+            want(right),
             par,
             Default::default(),
         );
@@ -484,17 +463,20 @@ fn real_eigen_lr(a: MatRef<'_, f64>) -> Result<RealEigenLr, SsError> {
             a,
             s_re.as_mut(),
             s_im.as_mut(),
-            Some(ul.as_mut()),
-            Some(ur.as_mut()),
+            ul.as_mut().map(|m| m.as_mut()),
+            ur.as_mut().map(|m| m.as_mut()),
             par,
             MemStack::new(&mut mem),
             Default::default(),
         )
         .map_err(|_| SsError::EigenFailed { n })?;
     }
-    let re = (0..n).map(|i| s_re[i]).collect();
-    let im = (0..n).map(|i| s_im[i]).collect();
-    Ok((re, im, ur, ul))
+    Ok(RealEvd {
+        re: (0..n).map(|i| s_re[i]).collect(),
+        im: (0..n).map(|i| s_im[i]).collect(),
+        right: ur,
+        left: ul,
+    })
 }
 
 /// Individual eigenvalue (or eigenvalue-pair) condition above which an eigenvalue joins the
@@ -550,7 +532,9 @@ fn block_diagonal(
 ) -> Result<Result<(BlockModel, f64, usize), String>, SsError> {
     let a = sys.a().as_ref();
     let n = a.nrows();
-    let (re, im, ur, ul) = real_eigen_lr(a)?;
+    let evd = real_evd(a, true, true)?;
+    let (re, im) = (evd.re, evd.im);
+    let (ur, ul) = (evd.right.expect("asked for"), evd.left.expect("asked for"));
     // Walk the eigenvalue blocks, classify each by its condition number.
     let mut good: Vec<(usize, usize)> = Vec::new();
     let mut bad: Vec<(usize, usize)> = Vec::new();
@@ -747,40 +731,12 @@ fn balance(sys: &StateSpace) -> Result<StateSpace, SsError> {
 
 /// Eigenvalues only.
 pub(crate) fn real_eigen_values(a: MatRef<'_, f64>) -> Result<Vec<c64>, SsError> {
-    let n = a.nrows();
-    if n != a.ncols() {
-        return Err(SsError::Dimension {
-            name: "A",
-            rows: n,
-            cols: a.ncols(),
-            expected: "square".into(),
-        });
-    }
-    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
-    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
-    if n > 0 {
-        let par = Par::Seq;
-        let scratch = faer::linalg::evd::evd_scratch::<f64>(
-            n,
-            faer::linalg::evd::ComputeEigenvectors::No,
-            faer::linalg::evd::ComputeEigenvectors::No,
-            par,
-            Default::default(),
-        );
-        let mut mem = MemBuffer::new(scratch);
-        faer::linalg::evd::evd_real(
-            a,
-            s_re.as_mut(),
-            s_im.as_mut(),
-            None,
-            None,
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|_| SsError::EigenFailed { n })?;
-    }
-    Ok((0..n).map(|i| c64::new(s_re[i], s_im[i])).collect())
+    let e = real_evd(a, false, false)?;
+    Ok(e.re
+        .iter()
+        .zip(&e.im)
+        .map(|(&r, &i)| c64::new(r, i))
+        .collect())
 }
 
 /// Hessenberg reduction `A = Q H Qᵀ`; returns `(H, Q)`.
@@ -904,7 +860,8 @@ impl FrequencyResponse {
         let sys = &balanced;
         let a = sys.a().as_ref();
         // Every other path needs the poles; the eigen path also needs the vectors.
-        let (re, im, u) = real_eigen(a)?;
+        let evd = real_evd(a, true, false)?;
+        let (re, im, u) = (evd.re, evd.im, evd.right.expect("asked for"));
         let eig: Vec<c64> = re.iter().zip(&im).map(|(&r, &i)| c64::new(r, i)).collect();
         let poles = make_poles(eig);
 
