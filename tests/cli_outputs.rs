@@ -269,7 +269,13 @@ fn plots_and_uff_files_match_the_summary_and_the_tables() {
         assert!(seen.insert(key.clone()), "UFF record {key:?} twice");
         assert_eq!(rec.values.len(), rows.len());
         assert_eq!(rec.abscissa.units.trim(), "Hz");
-        if key.2.ends_with(".az") {
+        // `a/b` channels are ratios (normalize_by), dimensionless; plain `.az` ones accelerations.
+        if key.2.contains('/') {
+            assert_ne!(
+                rec.ordinate.data_type, 12,
+                "{key:?}: a ratio is not an acceleration"
+            );
+        } else if key.2.ends_with(".az") {
             assert_eq!(
                 rec.ordinate.data_type, 12,
                 "{key:?}: accelerations are type 12"

@@ -158,6 +158,28 @@ fn example_scenario_runs_twice_and_reproduces_the_device_physics() {
     let peaks = sweep["sweep"]["peaks"].as_array().unwrap();
     assert!(peaks.iter().any(|p| p["channel"] == "pilot.head.az"));
 
+    // Head acceleration relative to the cockpit floor (normalize_by, the paper's Fig. 9). The seat
+    // is driven by the floor alone, so this transmissibility is a property of the seat and the
+    // occupant: the MSA, which only changes the floor's level, leaves it unchanged; the DAVI,
+    // tuned to 25 Hz, cuts it by more than an order of magnitude there.
+    let csv = std::fs::read_to_string(out.join("floor-sweep.csv")).unwrap();
+    let at_25 = |devices: &str| -> f64 {
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f[1] == devices && f[3] == "pilot.head.az/cockpit.az")
+            .map(|f| (f[2].parse::<f64>().unwrap(), f[6].parse::<f64>().unwrap()))
+            .min_by(|a, b| (a.0 - 25.0).abs().total_cmp(&(b.0 - 25.0).abs()))
+            .unwrap()
+            .1
+    };
+    let (nominal, with_msa, with_davi) = (at_25("nominal"), at_25("msa"), at_25("davi"));
+    assert!(
+        (with_msa / nominal - 1.0).abs() < 1e-9,
+        "{with_msa} vs {nominal}"
+    );
+    assert!(with_davi < 0.1 * nominal, "{with_davi} vs {nominal}");
+
     // Rotor-speed band: at Ω₀ the tuned MSA is at its antiresonance; away from Ω₀ it is less effective.
     let rpm = s["analyses"]
         .as_array()

@@ -90,6 +90,8 @@ pub enum AnalysisKind {
         omegas_rad_s: Vec<f64>,
         /// Output indices recorded.
         outputs: Vec<usize>,
+        /// Position in `outputs` of the channel that divides the device internal outputs.
+        normalize_by: Option<usize>,
     },
     /// Poles, damping and the stability verdict.
     Stability,
@@ -1501,7 +1503,7 @@ fn validate_analyses(
                         format!("analysis '{name}': a log sweep needs lo > 0"),
                     );
                 }
-                let outputs = match &a.outputs {
+                let outputs: Vec<usize> = match &a.outputs {
                     None => sensors.iter().map(|s| s.output).collect(),
                     Some(list) => list
                         .iter()
@@ -1528,6 +1530,21 @@ fn validate_analyses(
                         ),
                     );
                 }
+                let normalize_by = a.normalize_by.as_ref().and_then(|n| {
+                    let pos = plant
+                        .output(n.get_ref())
+                        .and_then(|o| outputs.iter().position(|&x| x == o));
+                    if pos.is_none() {
+                        d.at(
+                            &n.span(),
+                            format!(
+                                "analysis '{name}': normalize_by '{}' must be one of the sweep's outputs",
+                                n.get_ref()
+                            ),
+                        );
+                    }
+                    pos
+                });
                 match (range, points) {
                     (Some((lo, hi)), Some(n)) => {
                         let omegas = (0..n)
@@ -1544,6 +1561,7 @@ fn validate_analyses(
                         Some(AnalysisKind::Sweep {
                             omegas_rad_s: omegas,
                             outputs,
+                            normalize_by,
                         })
                     }
                     _ => None,

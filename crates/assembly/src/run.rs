@@ -424,15 +424,14 @@ pub fn run_with_progress(
             AnalysisKind::Sweep {
                 omegas_rad_s,
                 outputs,
-                ..
+                normalize_by,
             } => {
                 let (s, table, data) = sweep(
                     model,
                     a,
                     &frf,
                     &built,
-                    omegas_rad_s,
-                    outputs,
+                    (omegas_rad_s, outputs, *normalize_by),
                     opts,
                     progress,
                 )?;
@@ -1063,8 +1062,7 @@ fn sweep(
     a: &Analysis,
     frf: &FrequencyResponse,
     built: &Built,
-    omegas: &[f64],
-    outputs: &[usize],
+    (omegas, outputs, normalize_by): (&[f64], &[usize], Option<usize>),
     opts: &RunOptions,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<(SweepSummary, CsvTable, SweepData), RunError> {
@@ -1130,6 +1128,22 @@ fn sweep(
                         })?;
                         acc.extend(x.into_iter().map(|v| v * (-om * om)));
                     }
+                    // Internal outputs relative to the reference channel (Figs. 9–12).
+                    if let Some(pos) = normalize_by {
+                        let r = z[pos];
+                        if r.norm() == 0.0 {
+                            return Err(RunError::Objective {
+                                analysis: a.name.clone(),
+                                reason: format!(
+                                    "normalize_by channel '{}' is exactly zero at {} rad/s",
+                                    plant.outputs()[outputs[pos]].name,
+                                    om
+                                ),
+                            });
+                        }
+                        let ratios: Vec<c64> = acc.iter().map(|v| v / r).collect();
+                        acc.extend(ratios);
+                    }
                     progress(Progress::Step { n: 1 });
                     Ok((z, acc))
                 };
@@ -1138,19 +1152,28 @@ fn sweep(
                     Parallelism::Rayon => omegas.par_iter().map(eval).collect(),
                 }
             };
+            let reference = normalize_by.map(|pos| plant.outputs()[outputs[pos]].name.clone());
             let names: Vec<String> = outputs
                 .iter()
                 .map(|&o| plant.outputs()[o].name.clone())
                 .chain(internals.iter().map(|(_, n)| n.clone()))
+                .chain(
+                    reference
+                        .iter()
+                        .flat_map(|r| internals.iter().map(move |(_, n)| format!("{n}/{r}"))),
+                )
                 .collect();
             let first = data.curves.len();
             for (i, n) in names.iter().enumerate() {
                 let internal = i >= outputs.len();
+                let ratio = i >= outputs.len() + internals.len();
                 data.curves.push(SweepCurve {
                     devices: label.clone(),
                     load_case: lc.name.clone(),
                     channel: n.clone(),
-                    quantity: if internal {
+                    quantity: if ratio {
+                        Quantity::Signal
+                    } else if internal {
                         Quantity::Acceleration
                     } else {
                         plant.outputs()[outputs[i]].quantity

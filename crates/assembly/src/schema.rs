@@ -234,6 +234,9 @@ pub struct AnalysisSpec {
     pub log: Option<bool>,
     /// Sweep: output channels to record (default: the sensors, or every output).
     pub outputs: Option<Vec<Spanned<String>>>,
+    /// Sweep: one of the recorded outputs (e.g. the seat's floor acceleration) by which every
+    /// device internal output is also divided, as in the paper's Figs. 9–12.
+    pub normalize_by: Option<Spanned<String>>,
     /// Tune: the device set whose treatments are tuned (default: the first set).
     pub device_set: Option<Spanned<String>>,
     /// Tune: the variables.
