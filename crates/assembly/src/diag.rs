@@ -123,6 +123,19 @@ impl Diagnostics {
     }
 }
 
+/// Parses a TOML document into `T`. A syntax error or an unknown key (every schema table denies
+/// them) comes back with its place (line 1, column 1 when the parser gives none) and the
+/// parser's message, for the caller's own error type.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (Place, String)> {
+    toml::from_str(text).map_err(|e: toml::de::Error| {
+        let place = e
+            .span()
+            .map(|s| LineIndex::new(text).place(s.start))
+            .unwrap_or(Place { line: 1, col: 1 });
+        (place, e.message().trim().to_string())
+    })
+}
+
 /// Formats diagnostics as `file:line:col: message`, one per line.
 pub fn format_diagnostics(file: &Path, items: &[Diagnostic]) -> String {
     let mut out = String::new();

@@ -250,16 +250,13 @@ pub const ANALYSIS_KINDS: [(&str, &str); 7] = [
 /// [`ScenarioError::Syntax`] for a TOML error or an unknown key (the first one);
 /// [`ScenarioError::Invalid`] with every validation problem otherwise.
 pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
-    let spec: ScenarioSpec = toml::from_str(text).map_err(|e| {
-        let index = crate::diag::LineIndex::new(text);
-        let place = e.span().map(|s| index.place(s.start));
-        ScenarioError::Syntax {
+    let spec: ScenarioSpec =
+        crate::diag::parse_toml(text).map_err(|(place, message)| ScenarioError::Syntax {
             file: file.to_path_buf(),
-            line: place.map_or(1, |p| p.line),
-            col: place.map_or(1, |p| p.col),
-            message: e.message().trim().to_string(),
-        }
-    })?;
+            line: place.line,
+            col: place.col,
+            message,
+        })?;
     let mut d = Diagnostics::new(file, text);
     let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = spec

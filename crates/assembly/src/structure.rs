@@ -17,7 +17,7 @@
 //! has neither stiffness nor mass) is found when the system is built, and reported as
 //! [`StructureError::Build`] with the component or channel it concerns.
 
-use crate::diag::{Diagnostic, Diagnostics, LineIndex, format_diagnostics};
+use crate::diag::{Diagnostic, Diagnostics, format_diagnostics};
 use faer::Mat;
 use rotorvib_cms::{
     Beam, Bushing, BushingLocation, CbConfig, CmsError, Component, ComponentSet, Damping, Dof,
@@ -759,16 +759,13 @@ pub fn read_dof_map_source(spec: &str, base: &Path) -> Result<Vec<Dof>, Structur
 /// assert_eq!(s.components.len(), 1);
 /// ```
 pub fn load_structure(file: &Path, text: &str) -> Result<StructureModel, StructureError> {
-    let spec: StructureSpec = toml::from_str(text).map_err(|e| {
-        let index = LineIndex::new(text);
-        let place = e.span().map(|s| index.place(s.start));
-        StructureError::Syntax {
+    let spec: StructureSpec =
+        crate::diag::parse_toml(text).map_err(|(place, message)| StructureError::Syntax {
             file: file.to_path_buf(),
-            line: place.map_or(1, |p| p.line),
-            col: place.map_or(1, |p| p.col),
-            message: e.message().trim().to_string(),
-        }
-    })?;
+            line: place.line,
+            col: place.col,
+            message,
+        })?;
     let mut d = Diagnostics::new(file, text);
     let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = spec
