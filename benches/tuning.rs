@@ -189,6 +189,7 @@ fn problem(sys: &StateSpace, frf: &FrequencyResponse, objective: TuningObjective
         cases: load(),
         devices,
         sensor_weights: SensorWeights::diagonal(&[1.0; NZ]).expect("valid weights"),
+        sensor_filters: Vec::new(),
         parameter_weights: ParameterWeights::zero(variables.len()),
         variables,
     })

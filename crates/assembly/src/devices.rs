@@ -4,9 +4,10 @@
 //! run or tuning study builds its own mutable device instances.
 
 use rotorvib_devices::{
-    Davi, DaviConfig, Device, DeviceError, Elastomer, Element, IsotropicMva, IsotropicMvaConfig,
-    Live, LiveConfig, Msa, MsaConfig, Network, PortLiquid, Role, SpringProps, Terminal,
-    TerminalAxis, Tma, TmaConfig,
+    AnisotropicMva, AnisotropicMvaConfig, Davi, DaviConfig, Device, DeviceError, Elastomer,
+    Element, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig, Msa, MsaConfig, Network,
+    Parameter, PeriodicDevice, PortLiquid, Role, SpringProps, Terminal, TerminalAxis, Tma,
+    TmaConfig,
 };
 use rotorvib_human::{CushionConfig, HumanError, SeatedOccupant, boileau_rakheja, wan_schimmels};
 use thiserror::Error;
@@ -30,6 +31,14 @@ pub enum RecipeError {
         /// The presets there are.
         known: String,
     },
+    /// A periodic device was asked for as a frequency-response device (or the reverse).
+    #[error(
+        "the {preset} preset is periodic (it couples ω to ω ± 2nΩ): it has no dynamic stiffness K(ω)"
+    )]
+    Periodic {
+        /// The preset.
+        preset: String,
+    },
     /// The device library refused a value.
     #[error(transparent)]
     Device(#[from] DeviceError),
@@ -39,7 +48,7 @@ pub enum RecipeError {
 }
 
 /// The presets a scenario may name, with their terminals and parameters (for `rotorvib list`).
-pub const PRESETS: [(&str, &str); 8] = [
+pub const PRESETS: [(&str, &str); 9] = [
     (
         "msa",
         "mass-spring absorber across a strut; terminals [end1, end2]; beater_mass_kg, spring_stiffness_n_per_m, spring_damping_n_s_per_m, spring_loss_factor",
@@ -59,6 +68,10 @@ pub const PRESETS: [(&str, &str); 8] = [
     (
         "mva",
         "isotropic mast vibration absorber; terminals [hub_x, hub_y]; mass_kg, stiffness_n_per_m, damping_n_s_per_m (rotating); rotor speed from [rotor]",
+    ),
+    (
+        "anisotropic-mva",
+        "mast vibration absorber with k_x != k_y, periodic at 2 Omega (harmonic closure, Floquet stability; harmonic analyses only); terminals [hub_x, hub_y] (displacement-convertible motions, forces); mass_kg, stiffness_x_n_per_m, stiffness_y_n_per_m, damping_x_n_s_per_m, damping_y_n_s_per_m (rotating frame); rotor speed from [rotor]",
     ),
     (
         "wan-schimmels",
@@ -120,7 +133,58 @@ fn spring(
     Ok(s)
 }
 
+/// Presets that are periodic devices (harmonic closure) rather than a K(ω).
+pub const PERIODIC_PRESETS: [&str; 1] = ["anisotropic-mva"];
+
 impl DeviceRecipe {
+    /// Whether the preset is a periodic device ([`DeviceRecipe::build_periodic`]).
+    pub fn is_periodic(&self) -> bool {
+        PERIODIC_PRESETS.contains(&self.preset.as_str())
+    }
+
+    /// Builds a fresh periodic device (the anisotropic mast absorber).
+    ///
+    /// # Errors
+    /// [`RecipeError::Periodic`] for a frequency-response preset; the device library's error for a
+    /// missing or out-of-range parameter.
+    pub fn build_periodic(
+        &self,
+        rotor_speed_rad_s: f64,
+    ) -> Result<Box<dyn PeriodicDevice>, RecipeError> {
+        let p = &self.params;
+        if self.preset != "anisotropic-mva" {
+            return Err(RecipeError::Periodic {
+                preset: self.preset.clone(),
+            });
+        }
+        let pre = "anisotropic-mva";
+        let mut dev: Box<dyn PeriodicDevice> =
+            Box::new(AnisotropicMva::new(AnisotropicMvaConfig {
+                mass_kg: need(p, pre, "mass_kg")?,
+                stiffness_x_n_per_m: need(p, pre, "stiffness_x_n_per_m")?,
+                stiffness_y_n_per_m: need(p, pre, "stiffness_y_n_per_m")?,
+                damping_x_n_s_per_m: param(p, "damping_x_n_s_per_m").unwrap_or(0.0),
+                damping_y_n_s_per_m: param(p, "damping_y_n_s_per_m").unwrap_or(0.0),
+                rotor_speed_rad_s,
+            })?);
+        for (k, v) in p {
+            dev.set_parameter(k, *v)?;
+        }
+        Ok(dev)
+    }
+
+    /// The device's parameters as built at `rotor_speed_rad_s`, periodic or not.
+    ///
+    /// # Errors
+    /// As [`DeviceRecipe::build`].
+    pub fn parameters(&self, rotor_speed_rad_s: f64) -> Result<Vec<Parameter>, RecipeError> {
+        if self.is_periodic() {
+            Ok(self.build_periodic(rotor_speed_rad_s)?.parameters())
+        } else {
+            Ok(self.build(rotor_speed_rad_s)?.parameters())
+        }
+    }
+
     /// Builds a fresh device. `rotor_speed_rad_s` feeds presets that rotate with the mast.
     ///
     /// # Errors
@@ -158,6 +222,11 @@ impl DeviceRecipe {
                 rotating_damping_n_s_per_m: param(p, "damping_n_s_per_m").unwrap_or(0.0),
                 rotor_speed_rad_s,
             })?),
+            periodic if PERIODIC_PRESETS.contains(&periodic) => {
+                return Err(RecipeError::Periodic {
+                    preset: periodic.into(),
+                });
+            }
             "wan-schimmels" => Box::new(SeatedOccupant::new(&wan_schimmels(), self.cushion)?),
             "boileau-rakheja" => Box::new(SeatedOccupant::new(&boileau_rakheja(), self.cushion)?),
             "network" => {

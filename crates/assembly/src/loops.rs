@@ -77,7 +77,7 @@ impl Layout {
 }
 
 /// The displacement-like quantity of a motion quantity's family.
-fn displacement_of(q: Quantity) -> Quantity {
+pub(crate) fn displacement_of(q: Quantity) -> Quantity {
     match q {
         Quantity::Rotation | Quantity::AngularVelocity | Quantity::AngularAcceleration => {
             Quantity::Rotation
@@ -182,6 +182,25 @@ impl ClosedLoop {
         Ok((r.z, r.y))
     }
 
+    /// [`ClosedLoop::response`] for several load vectors at one ω: the plant is evaluated once.
+    ///
+    /// # Errors
+    /// As [`ClosedLoop::response`].
+    pub fn responses(
+        &self,
+        model: &Model,
+        devices: &[(usize, &dyn Device)],
+        ws: &[Vec<c64>],
+        omega_rad_s: f64,
+    ) -> Result<Vec<Vec<c64>>, LoopError> {
+        let g = self.sub.eval(omega_rad_s)?;
+        let blocks = LoopBlocks::split(g.as_ref(), self.nz, self.m);
+        let k = k_total(model, &self.layout, devices, omega_rad_s)?;
+        ws.iter()
+            .map(|w| Ok(blocks.close(k.as_ref(), w, omega_rad_s)?.z))
+            .collect()
+    }
+
     /// Terminal displacements of device `di` from the measured loop channels `y` at ω.
     ///
     /// # Errors
@@ -233,11 +252,29 @@ pub fn closed_loop_poles(
     devices: &[(usize, &dyn Device)],
     omega_rad_s: f64,
 ) -> Result<(Vec<c64>, bool), LoopError> {
+    if layout.y_outputs.is_empty() {
+        return Ok((rotorvib_ss::poles(&model.plant)?, false));
+    }
+    let (cl, equivalent) = closed_loop_system(model, layout, devices, omega_rad_s)?;
+    Ok((rotorvib_ss::poles(&cl)?, equivalent))
+}
+
+/// The closed loop of [`closed_loop_poles`] as a state-space system: inputs the plant's inputs
+/// (external forces), outputs the displacement, velocity and acceleration of every loop channel
+/// of `layout` (channel-major: d₁ v₁ a₁ d₂ …); states the plant's, the integrators of derivative
+/// channels, then the devices'. Devices of `layout` missing from `devices` (a periodic device
+/// closed elsewhere) contribute nothing: their channels are only measured.
+///
+/// # Errors
+/// As [`closed_loop_poles`].
+pub fn closed_loop_system(
+    model: &Model,
+    layout: &Layout,
+    devices: &[(usize, &dyn Device)],
+    omega_rad_s: f64,
+) -> Result<(StateSpace, bool), LoopError> {
     let plant = &model.plant;
     let (n, m) = (plant.n_states(), plant.n_inputs());
-    if layout.y_outputs.is_empty() {
-        return Ok((rotorvib_ss::poles(plant)?, false));
-    }
     // Augmented states: one or two integrators per derivative channel.
     let mut extra = 0usize;
     let mut plans = Vec::new();
@@ -352,11 +389,9 @@ pub fn closed_loop_poles(
     let mut equivalent = false;
     let mut blocks = Vec::new();
     for (di, ty, tu) in &layout.terminals {
-        let dev = devices
-            .iter()
-            .find(|(i, _)| i == di)
-            .map(|(_, d)| *d)
-            .expect("built");
+        let Some(dev) = devices.iter().find(|(i, _)| i == di).map(|(_, d)| *d) else {
+            continue;
+        };
         let r = match dev.realization() {
             Ok(r) => r,
             Err(_) => {
@@ -406,5 +441,5 @@ pub fn closed_loop_poles(
     let dev_ss = StateSpace::unnamed(a_d, b_d, c_d, d_d)?;
     // u = w − f_A: negative feedback of the devices on the augmented plant.
     let cl = feedback(&p_aug, &dev_ss, FeedbackSign::Negative)?;
-    Ok((rotorvib_ss::poles(&cl)?, equivalent))
+    Ok((cl, equivalent))
 }

@@ -11,6 +11,7 @@ use faer::{Mat, c64};
 use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
 use rotorvib_human::CushionConfig;
 use rotorvib_io::Matrix;
+use rotorvib_objective::Iso2631Weighting;
 use rotorvib_ss::{Channel, Quantity, StateSpace};
 use std::collections::HashSet;
 use std::f64::consts::PI;
@@ -77,6 +78,22 @@ pub struct Sensor {
     pub output: usize,
     /// Weight in J = Σ wᵢ|zᵢ|².
     pub weight: f64,
+    /// ISO 2631-1 frequency weighting hᵢ(ω) of the sensor: J sums wᵢ|hᵢ(ω) zᵢ|².
+    pub iso_weighting: Option<Iso2631Weighting>,
+}
+
+/// One diagonal entry of the parameter cost R: `weight · (value / reference)²`, charged to every
+/// configuration that contains the device.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterCost {
+    /// Index into [`Model::devices`].
+    pub device: usize,
+    /// Parameter name.
+    pub parameter: String,
+    /// Dimensionless weight (≥ 0).
+    pub weight: f64,
+    /// Reference value, SI (> 0).
+    pub reference: f64,
 }
 
 /// What an analysis computes.
@@ -162,6 +179,8 @@ pub struct ScenarioDevice {
     pub role: Role,
     /// Its added mass, kg, as built from the scenario.
     pub added_mass_kg: f64,
+    /// A periodic device (the anisotropic mast absorber): evaluated by the harmonic closure.
+    pub periodic: bool,
 }
 
 /// A named set of treatments evaluated together.
@@ -200,6 +219,8 @@ pub struct Model {
     pub device_sets: Vec<DeviceSet>,
     /// Analyses, in file order.
     pub analyses: Vec<Analysis>,
+    /// The diagonal parameter cost R of the objective (empty: R = 0).
+    pub parameter_costs: Vec<ParameterCost>,
 }
 
 impl Model {
@@ -284,9 +305,10 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
     let rotor = validate_rotor(&spec, &mut d);
     let built = build_plant(spec.plant.get_ref(), &spec.plant, &base, &mut d);
     let load_cases = validate_loads(&spec, &built.channels, rotor, &mut d);
-    let sensors = validate_sensors(&spec, &built.channels, &mut d);
+    let sensors = validate_sensors(&spec, &built.channels, &built.axes, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
     let device_sets = validate_device_sets(&spec, &devices, &mut d);
+    let parameter_costs = validate_parameter_costs(&spec, &devices, &mut d);
     let analyses = validate_analyses(
         &spec,
         &built.channels,
@@ -316,6 +338,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         devices,
         device_sets,
         analyses,
+        parameter_costs,
     })
 }
 
@@ -557,15 +580,24 @@ fn validate_devices(
             ties,
         };
         let omega = rotor.map_or(1.0, |r| r.omega_rad_s);
-        match recipe.build(omega) {
-            Ok(dev) => {
-                let n = dev.terminals().len();
+        let info = if recipe.is_periodic() {
+            recipe
+                .build_periodic(omega)
+                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
+        } else {
+            recipe
+                .build(omega)
+                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
+        };
+        match info {
+            Ok((terminals, role, added_mass_kg)) => {
+                let n = terminals.len();
                 if dv.terminals.len() != n {
                     d.at(
                         &dv.name.span(),
                         format!(
                             "device '{name}': the {preset} preset has {n} terminals ({}), {} given",
-                            dev.terminals()
+                            terminals
                                 .iter()
                                 .map(|t| t.label.clone())
                                 .collect::<Vec<_>>()
@@ -575,8 +607,9 @@ fn validate_devices(
                     );
                 } else if recipe.ties.len() == n {
                     out.push(ScenarioDevice {
-                        role: dev.role(),
-                        added_mass_kg: dev.added_mass_kg(),
+                        role,
+                        added_mass_kg,
+                        periodic: recipe.is_periodic(),
                         recipe,
                     });
                 }
@@ -617,6 +650,14 @@ fn validate_device_sets(
                     }
                 }
             }
+        }
+        if members.iter().filter(|&&i| devices[i].periodic).count() > 1 {
+            d.at(
+                &s.name.span(),
+                format!(
+                    "device set '{name}': at most one periodic device (anisotropic-mva) per set"
+                ),
+            );
         }
         out.push(DeviceSet { name, members });
     }
@@ -1317,8 +1358,28 @@ fn validate_loads(
 fn validate_sensors(
     spec: &ScenarioSpec,
     plant: &PlantChannels,
+    axes: &[String],
     d: &mut Diagnostics,
 ) -> Vec<Sensor> {
+    // The objective's default weighting of acceleration sensors.
+    let seated = match spec
+        .objective
+        .as_ref()
+        .and_then(|o| o.get_ref().iso_weighting.as_ref())
+    {
+        None => false,
+        Some(v) => match v.get_ref().as_str() {
+            "none" => false,
+            "seated" => true,
+            other => {
+                d.at(
+                    &v.span(),
+                    format!("[objective] iso_weighting '{other}' is not none or seated"),
+                );
+                false
+            }
+        },
+    };
     let mut out = Vec::new();
     let mut seen = HashSet::new();
     for s in &spec.sensors {
@@ -1341,10 +1402,62 @@ fn validate_sensors(
             Some(w) => *w.get_ref(),
             None => 1.0,
         };
-        match plant.output(ch) {
-            Some(i) => out.push(Sensor { output: i, weight }),
-            None => d.at(&s.channel.span(), format!("no plant output named '{ch}'")),
-        }
+        let Some(i) = plant.output(ch) else {
+            d.at(&s.channel.span(), format!("no plant output named '{ch}'"));
+            continue;
+        };
+        let quantity = plant.outputs[i].quantity;
+        let iso_weighting = match &s.iso_weighting {
+            Some(v) => {
+                let name = v.get_ref();
+                let w = if name.eq_ignore_ascii_case("none") {
+                    None
+                } else {
+                    let found = Iso2631Weighting::ALL
+                        .into_iter()
+                        .find(|w| w.name().eq_ignore_ascii_case(name));
+                    if found.is_none() {
+                        d.at(
+                            &v.span(),
+                            format!(
+                                "sensor '{ch}': iso_weighting '{name}' is not one of Wk, Wd, Wc, We, Wj, Wf, none"
+                            ),
+                        );
+                    }
+                    found
+                };
+                let wanted = match w {
+                    Some(Iso2631Weighting::We) => Some(Quantity::AngularAcceleration),
+                    Some(_) => Some(Quantity::Acceleration),
+                    None => None,
+                };
+                if let Some(q) = wanted
+                    && q != quantity
+                {
+                    d.at(
+                        &v.span(),
+                        format!(
+                            "sensor '{ch}': ISO 2631-1 weighting {} applies to {q}, but the channel is {quantity}",
+                            w.expect("given").name()
+                        ),
+                    );
+                }
+                w
+            }
+            None if seated && quantity == Quantity::Acceleration => {
+                match axes.get(i).map(String::as_str).unwrap_or("") {
+                    "z" => Some(Iso2631Weighting::Wk),
+                    "x" | "y" => Some(Iso2631Weighting::Wd),
+                    _ => None,
+                }
+            }
+            None => None,
+        };
+        out.push(Sensor {
+            output: i,
+            weight,
+            iso_weighting,
+        });
     }
     if spec.sensors.is_empty() {
         // Every output is a sensor with weight 1.
@@ -1352,8 +1465,83 @@ fn validate_sensors(
             .map(|i| Sensor {
                 output: i,
                 weight: 1.0,
+                iso_weighting: None,
             })
             .collect();
+    }
+    out
+}
+
+fn validate_parameter_costs(
+    spec: &ScenarioSpec,
+    devices: &[ScenarioDevice],
+    d: &mut Diagnostics,
+) -> Vec<ParameterCost> {
+    let Some(obj) = &spec.objective else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for c in &obj.get_ref().parameter_costs {
+        let c = c.get_ref();
+        let (dev, par) = (c.device.get_ref(), c.parameter.get_ref());
+        if !seen.insert((dev.clone(), par.clone())) {
+            d.at(
+                &c.parameter.span(),
+                format!("parameter cost '{dev}.{par}' is given twice"),
+            );
+        }
+        let (w, r) = (*c.weight.get_ref(), *c.reference.get_ref());
+        if !(w.is_finite() && w >= 0.0) {
+            d.at(
+                &c.weight.span(),
+                format!(
+                    "parameter cost '{dev}.{par}': weight must be finite and non-negative, got {w}"
+                ),
+            );
+        }
+        if !(r.is_finite() && r > 0.0) {
+            d.at(
+                &c.reference.span(),
+                format!(
+                    "parameter cost '{dev}.{par}': reference must be finite and positive, got {r}"
+                ),
+            );
+        }
+        let Some(di) = devices.iter().position(|x| x.recipe.name == *dev) else {
+            d.at(
+                &c.device.span(),
+                format!("parameter cost: no device named '{dev}'"),
+            );
+            continue;
+        };
+        if devices[di].role == Role::Fixture {
+            d.at(
+                &c.device.span(),
+                format!("parameter cost: device '{dev}' is a fixture (part of the baseline), not a treatment"),
+            );
+        }
+        if let Ok(params) = devices[di].recipe.parameters(1.0)
+            && !params.iter().any(|p| p.name == *par)
+        {
+            d.at(
+                &c.parameter.span(),
+                format!(
+                    "parameter cost: device '{dev}' has no parameter '{par}' (it has {})",
+                    params
+                        .iter()
+                        .map(|p| p.name.clone())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
+        }
+        out.push(ParameterCost {
+            device: di,
+            parameter: par.clone(),
+            weight: w,
+            reference: r,
+        });
     }
     out
 }
@@ -1581,6 +1769,27 @@ fn validate_analyses(
                 format!("analysis '{name}': cb_modes belongs to a modes analysis"),
             );
         }
+        if let Some(kind) = &kind {
+            // Periodic devices have a harmonic closure, not a K(ω): harmonic analyses only.
+            let used: Vec<usize> = match kind {
+                AnalysisKind::Harmonic | AnalysisKind::Stability | AnalysisKind::Modes { .. } => {
+                    Vec::new()
+                }
+                AnalysisKind::Tune(t) => vec![t.set],
+                _ => device_sets.clone(),
+            };
+            for si in used {
+                if let Some(&pi) = sets[si].members.iter().find(|&&i| devices[i].periodic) {
+                    d.at(
+                        &a.kind.span(),
+                        format!(
+                            "analysis '{name}': device set '{}' holds the periodic device '{}', which only harmonic analyses evaluate (give this analysis device_sets without it)",
+                            sets[si].name, devices[pi].recipe.name
+                        ),
+                    );
+                }
+            }
+        }
         if let Some(kind) = kind {
             out.push(Analysis {
                 name: name.clone(),
@@ -1781,11 +1990,8 @@ fn validate_tune(
                 format!("analysis '{name}': start {s0} lies outside [{lo}, {hi}]"),
             );
         }
-        if let Ok(dv) = devices[di].recipe.build(1.0)
-            && !dv
-                .parameters()
-                .iter()
-                .any(|p| p.name == *v.parameter.get_ref())
+        if let Ok(params) = devices[di].recipe.parameters(1.0)
+            && !params.iter().any(|p| p.name == *v.parameter.get_ref())
         {
             d.at(
                 &v.parameter.span(),
@@ -1793,7 +1999,7 @@ fn validate_tune(
                     "analysis '{name}': device '{}' has no parameter '{}' (it has {})",
                     v.device.get_ref(),
                     v.parameter.get_ref(),
-                    dv.parameters()
+                    params
                         .iter()
                         .map(|p| p.name.clone())
                         .collect::<Vec<_>>()

@@ -7,7 +7,7 @@ use crate::loops::{ClosedLoop, LoopError, closed_loop_poles};
 use crate::model::{Analysis, AnalysisKind, LoadCase, Model};
 use faer::c64;
 use rayon::prelude::*;
-use rotorvib_devices::Device;
+use rotorvib_devices::{Device, PeriodicDevice};
 use rotorvib_io::{CsvCell, CsvTable};
 use rotorvib_objective::ParameterWeights;
 use rotorvib_objective::{PerformanceIndex, SensorWeights};
@@ -190,6 +190,23 @@ pub struct HarmonicRecord {
     pub parameters: BTreeMap<String, f64>,
     /// Closed-loop stability.
     pub stability: StabilitySummary,
+    /// A set with a periodic device: the harmonic balance's convergence in N.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub harmonic_balance: Option<HarmonicBalance>,
+}
+
+/// The harmonic-balance closure of a periodic device (Wereley's harmonic transfer functions).
+#[derive(Debug, Clone, Serialize)]
+pub struct HarmonicBalance {
+    /// The N of the harmonics n = −N…N finally used.
+    pub harmonics: usize,
+    /// Whether raising N changed the response at the load frequency by less than 1e-9.
+    pub converged: bool,
+    /// The relative change of the last step of N.
+    pub last_relative_change: f64,
+    /// The index n of a harmonic that landed on ν = 0 (even N_b), if any, and what was done.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zero_harmonic: Option<String>,
 }
 
 /// One sensor of a harmonic record.
@@ -214,8 +231,13 @@ pub struct StabilitySummary {
     pub stable: bool,
     /// Least damping ratio of the elastic and device poles.
     pub min_damping_ratio: Option<f64>,
-    /// Unstable poles `[re, im]`, rad/s (empty when stable).
+    /// Unstable poles `[re, im]`, rad/s (empty when stable); for a periodic loop the unstable
+    /// Floquet exponents ln(μ)/T.
     pub unstable_poles: Vec<[f64; 2]>,
+    /// A periodic loop (an anisotropic mast absorber in the set): the largest modulus of the
+    /// Floquet multipliers of its elastic and device modes (stable when < 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_floquet_multiplier: Option<f64>,
 }
 
 /// The fields of a sweep analysis.
@@ -484,39 +506,80 @@ pub fn run_with_progress(
 
 /// The devices of a model, built once per run.
 struct Built {
-    devices: Vec<Box<dyn Device>>,
+    /// Frequency-response devices (`None` at a periodic device's index).
+    devices: Vec<Option<Box<dyn Device>>>,
+    /// Periodic devices (`None` elsewhere).
+    periodic: Vec<Option<Box<dyn PeriodicDevice>>>,
 }
 
 impl Built {
     fn new(model: &Model) -> Result<Self, RunError> {
-        let devices = model
-            .devices
-            .iter()
-            .map(|d| {
-                d.recipe
-                    .build(model.rotor.omega_rad_s)
-                    .map_err(|e| RunError::Objective {
-                        analysis: format!("device '{}'", d.recipe.name),
-                        reason: e.to_string(),
-                    })
-            })
-            .collect::<Result<_, _>>()?;
-        Ok(Built { devices })
+        let mut out = Built {
+            devices: Vec::new(),
+            periodic: Vec::new(),
+        };
+        for d in &model.devices {
+            let err = |e: crate::devices::RecipeError| RunError::Objective {
+                analysis: format!("device '{}'", d.recipe.name),
+                reason: e.to_string(),
+            };
+            if d.periodic {
+                out.devices.push(None);
+                out.periodic.push(Some(
+                    d.recipe
+                        .build_periodic(model.rotor.omega_rad_s)
+                        .map_err(err)?,
+                ));
+            } else {
+                out.devices
+                    .push(Some(d.recipe.build(model.rotor.omega_rad_s).map_err(err)?));
+                out.periodic.push(None);
+            }
+        }
+        Ok(out)
     }
 
+    /// The frequency-response devices among `members` (configurations keep periodic ones apart).
     fn refs(&self, members: &[usize]) -> Vec<(usize, &dyn Device)> {
         members
             .iter()
-            .map(|&i| (i, self.devices[i].as_ref()))
+            .filter_map(|&i| self.devices[i].as_deref().map(|d| (i, d)))
             .collect()
+    }
+
+    /// A frequency-response device of a configuration's `members` (never a periodic one).
+    fn lti(&self, i: usize) -> &dyn Device {
+        self.devices[i]
+            .as_deref()
+            .expect("configuration members are frequency-response devices")
+    }
+
+    fn added_mass_kg(&self, i: usize) -> f64 {
+        match (&self.devices[i], &self.periodic[i]) {
+            (Some(d), _) => d.added_mass_kg(),
+            (_, Some(p)) => p.added_mass_kg(),
+            _ => 0.0,
+        }
+    }
+
+    fn parameters(&self, i: usize) -> Vec<rotorvib_devices::Parameter> {
+        match (&self.devices[i], &self.periodic[i]) {
+            (Some(d), _) => d.parameters(),
+            (_, Some(p)) => p.parameters(),
+            _ => Vec::new(),
+        }
     }
 }
 
 /// One configuration of an analysis: the baseline (fixtures only) or fixtures + a device set.
 struct Config {
     label: Vec<String>,
+    /// Fixtures and frequency-response treatments: closed as K(ω).
     members: Vec<usize>,
+    /// Every treatment of the set (added mass, parameters).
     treatments: Vec<usize>,
+    /// The set's periodic device, closed by harmonic balance on the loop of `members`.
+    periodic: Option<usize>,
 }
 
 fn configs(model: &Model, a: &Analysis) -> (Config, Vec<Config>) {
@@ -525,6 +588,7 @@ fn configs(model: &Model, a: &Analysis) -> (Config, Vec<Config>) {
         label: Vec::new(),
         members: fixtures.clone(),
         treatments: Vec::new(),
+        periodic: None,
     };
     let sets = a
         .device_sets
@@ -532,8 +596,13 @@ fn configs(model: &Model, a: &Analysis) -> (Config, Vec<Config>) {
         .map(|&si| {
             let set = &model.device_sets[si];
             let mut members = fixtures.clone();
-            members.extend(&set.members);
+            members.extend(set.members.iter().filter(|&&i| !model.devices[i].periodic));
             Config {
+                periodic: set
+                    .members
+                    .iter()
+                    .copied()
+                    .find(|&i| model.devices[i].periodic),
                 label: set
                     .members
                     .iter()
@@ -554,6 +623,47 @@ fn loop_err(a: &Analysis, e: LoopError) -> RunError {
     }
 }
 
+/// W at ω: each sensor's weight times |hᵢ(ω)|², hᵢ its ISO 2631-1 weighting (1 where none).
+fn sensor_weights_at(
+    model: &Model,
+    omega_rad_s: f64,
+    a: &Analysis,
+) -> Result<SensorWeights, RunError> {
+    let weights: Vec<f64> = model
+        .sensors
+        .iter()
+        .map(|s| {
+            s.weight
+                * s.iso_weighting
+                    .map_or(1.0, |w| w.filter().magnitude(omega_rad_s).powi(2))
+        })
+        .collect();
+    SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
+        analysis: a.name.clone(),
+        reason: e.to_string(),
+    })
+}
+
+/// The parameter cost gᵀRg of the treatments `members` (diagonal R of `[objective]`), skipping
+/// the entries `skip` says are charged elsewhere (the tuned variables).
+fn parameter_cost(
+    model: &Model,
+    members: &[usize],
+    device: impl Fn(usize) -> Option<Vec<rotorvib_devices::Parameter>>,
+    skip: impl Fn(usize, &str) -> bool,
+) -> f64 {
+    model
+        .parameter_costs
+        .iter()
+        .filter(|c| members.contains(&c.device) && !skip(c.device, &c.parameter))
+        .filter_map(|c| {
+            let params = device(c.device)?;
+            let v = params.iter().find(|p| p.name == c.parameter)?.value;
+            Some(c.weight * (v / c.reference).powi(2))
+        })
+        .sum()
+}
+
 fn harmonic(
     model: &Model,
     a: &Analysis,
@@ -563,11 +673,6 @@ fn harmonic(
 ) -> Result<(Vec<HarmonicRecord>, CsvTable), RunError> {
     let plant = &model.plant;
     let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
-    let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
-    let w_sensors = SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
-        analysis: a.name.clone(),
-        reason: e.to_string(),
-    })?;
     let (base, sets) = configs(model, a);
     let stab_omega = model.rotor.blades as f64 * model.rotor.omega_rad_s;
     let base_loop =
@@ -579,14 +684,27 @@ fn harmonic(
         stab_omega,
     )
     .map_err(|e| loop_err(a, e))?;
-    let base_verdict = stability(&base_stab.0, model.rigid_body_threshold_rad_s);
+    let base_verdict = Verdict::from(&stability(&base_stab.0, model.rigid_body_threshold_rad_s));
     let mut set_loops = Vec::new();
     for c in &sets {
-        let l =
-            ClosedLoop::new(model, frf, &c.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
-        let (poles, eq) = closed_loop_poles(model, &l.layout, &built.refs(&c.members), stab_omega)
-            .map_err(|e| loop_err(a, e))?;
-        set_loops.push((l, stability(&poles, model.rigid_body_threshold_rad_s), eq));
+        if let Some(pdi) = c.periodic {
+            // The loop measures the sensors and the periodic device's terminals.
+            let mut rows = sensor_rows.clone();
+            rows.extend(model.devices[pdi].recipe.ties.iter().map(|t| t.0));
+            let l = ClosedLoop::new(model, frf, &c.members, &rows).map_err(|e| loop_err(a, e))?;
+            let verdict = periodic_stability(model, a, built, c, pdi, stab_omega)?;
+            set_loops.push((l, verdict));
+        } else {
+            let l = ClosedLoop::new(model, frf, &c.members, &sensor_rows)
+                .map_err(|e| loop_err(a, e))?;
+            let (poles, _) =
+                closed_loop_poles(model, &l.layout, &built.refs(&c.members), stab_omega)
+                    .map_err(|e| loop_err(a, e))?;
+            set_loops.push((
+                l,
+                Verdict::from(&stability(&poles, model.rigid_body_threshold_rad_s)),
+            ));
+        }
     }
     let mut table = CsvTable::new([
         "load_case",
@@ -605,30 +723,44 @@ fn harmonic(
         let (z0, _) = base_loop
             .response(model, &built.refs(&base.members), &w, lc.omega_rad_s)
             .map_err(|e| loop_err(a, e))?;
-        let index =
-            PerformanceIndex::new_flat(w_sensors.clone(), ParameterWeights::zero(0), &[1.0], &z0)
-                .map_err(|e| RunError::Objective {
-                analysis: a.name.clone(),
-                reason: e.to_string(),
-            })?;
+        let w_sensors = sensor_weights_at(model, lc.omega_rad_s, a)?;
+        let index = PerformanceIndex::new_flat(w_sensors, ParameterWeights::zero(0), &[1.0], &z0)
+            .map_err(|e| RunError::Objective {
+            analysis: a.name.clone(),
+            reason: e.to_string(),
+        })?;
         let freq_hz = lc.omega_rad_s / (2.0 * PI);
-        let mut cases: Vec<(&Config, Vec<c64>, &rotorvib_ss::Stability)> = Vec::new();
+        let mut cases: Vec<(&Config, Vec<c64>, &Verdict, Option<HarmonicBalance>)> = Vec::new();
         if sets.is_empty() {
-            cases.push((&base, z0.clone(), &base_verdict));
+            cases.push((&base, z0.clone(), &base_verdict, None));
         }
-        for (c, (l, verdict, _)) in sets.iter().zip(&set_loops) {
-            let (z, _) = l
-                .response(model, &built.refs(&c.members), &w, lc.omega_rad_s)
-                .map_err(|e| loop_err(a, e))?;
-            cases.push((c, z, verdict));
+        for (c, (l, verdict)) in sets.iter().zip(&set_loops) {
+            if let Some(pdi) = c.periodic {
+                let (z, hb) =
+                    periodic_response(model, a, frf, built, l, c, pdi, &w, lc.omega_rad_s)?;
+                cases.push((c, z, verdict, Some(hb)));
+            } else {
+                let (z, _) = l
+                    .response(model, &built.refs(&c.members), &w, lc.omega_rad_s)
+                    .map_err(|e| loop_err(a, e))?;
+                cases.push((c, z, verdict, None));
+            }
         }
-        for (c, z, verdict) in cases {
-            let value = index
+        for (c, z, verdict, balance) in cases {
+            let mut value = index
                 .evaluate_flat(&z, &[])
                 .map_err(|e| RunError::Objective {
                     analysis: a.name.clone(),
                     reason: e.to_string(),
                 })?;
+            let cost = parameter_cost(
+                model,
+                &c.treatments,
+                |i| Some(built.parameters(i)),
+                |_, _| false,
+            );
+            value.j += cost;
+            value.pi_percent = rotorvib_objective::pi_percent(value.j, value.j0);
             let sensors: Vec<SensorRecord> = sensor_rows
                 .iter()
                 .zip(z0.iter().zip(&z))
@@ -663,11 +795,11 @@ fn harmonic(
             let added: f64 = c
                 .treatments
                 .iter()
-                .map(|&i| built.devices[i].added_mass_kg())
+                .map(|&i| built.added_mass_kg(i))
                 .fold(0.0, |s, m| s + m);
             let mut parameters = BTreeMap::new();
             for &i in &c.treatments {
-                for p in built.devices[i].parameters() {
+                for p in built.parameters(i) {
                     parameters.insert(
                         format!("{}.{}", model.devices[i].recipe.name, p.name),
                         p.value,
@@ -695,10 +827,13 @@ fn harmonic(
                 mean,
                 value.pi_percent,
                 added,
-                if verdict.stable {
-                    format!("stable (ζmin {:.4})", verdict.min_damping_ratio.unwrap_or(f64::NAN))
-                } else {
-                    format!("UNSTABLE ({} poles)", verdict.unstable.len())
+                match (verdict.stable, verdict.max_floquet_multiplier) {
+                    (true, Some(mu)) => format!("stable (Floquet |μ|max {mu:.4})"),
+                    (true, None) => format!(
+                        "stable (ζmin {:.4})",
+                        verdict.min_damping_ratio.unwrap_or(f64::NAN)
+                    ),
+                    (false, _) => format!("UNSTABLE ({} poles)", verdict.unstable.len()),
                 }
             ));
             records.push(HarmonicRecord {
@@ -714,16 +849,214 @@ fn harmonic(
                 stability: StabilitySummary {
                     stable: verdict.stable,
                     min_damping_ratio: verdict.min_damping_ratio,
-                    unstable_poles: verdict
-                        .unstable
-                        .iter()
-                        .map(|p| [p.value.re, p.value.im])
-                        .collect(),
+                    unstable_poles: verdict.unstable.clone(),
+                    max_floquet_multiplier: verdict.max_floquet_multiplier,
                 },
+                harmonic_balance: balance,
             });
         }
     }
     Ok((records, table))
+}
+
+/// A closed-loop verdict as reported in a harmonic record.
+struct Verdict {
+    stable: bool,
+    min_damping_ratio: Option<f64>,
+    unstable: Vec<[f64; 2]>,
+    max_floquet_multiplier: Option<f64>,
+}
+
+impl From<&rotorvib_ss::Stability> for Verdict {
+    fn from(s: &rotorvib_ss::Stability) -> Self {
+        Verdict {
+            stable: s.stable,
+            min_damping_ratio: s.min_damping_ratio,
+            unstable: s
+                .unstable
+                .iter()
+                .map(|p| [p.value.re, p.value.im])
+                .collect(),
+            max_floquet_multiplier: None,
+        }
+    }
+}
+
+/// The response at the sensors of a configuration whose set holds the periodic device `pdi`:
+/// the frequency-response members are closed as K(ν) at every harmonic ν = ω + 2nΩ, the
+/// periodic device by harmonic balance on that loop (`rotorvib_devices::harmonic_response`).
+/// `l` measures the sensors, then the periodic device's terminals.
+#[allow(clippy::too_many_arguments)]
+fn periodic_response(
+    model: &Model,
+    a: &Analysis,
+    frf: &FrequencyResponse,
+    built: &Built,
+    l: &ClosedLoop,
+    c: &Config,
+    pdi: usize,
+    w: &[c64],
+    omega_rad_s: f64,
+) -> Result<(Vec<c64>, HarmonicBalance), RunError> {
+    use rotorvib_devices::{HarmonicConfig, PlantBlocks, ZeroHarmonicPolicy, harmonic_response};
+    let dev = built.periodic[pdi].as_deref().expect("a periodic device");
+    let refs = built.refs(&c.members);
+    let nz = model.sensors.len();
+    let ties = &model.devices[pdi].recipe.ties;
+    let nt = ties.len();
+    let m = model.plant.n_inputs();
+    let mut rhs = vec![w.to_vec()];
+    for &(_, input) in ties {
+        let mut e = vec![c64::new(0.0, 0.0); m];
+        e[input] = c64::new(1.0, 0.0);
+        rhs.push(e);
+    }
+    // The loop's blocks at ν ≥ 0 with the load as the single exogenous input: only n = 0 carries
+    // it, so G_zw W suffices.
+    let plant = |nu: f64| -> Result<PlantBlocks, LoopError> {
+        let r = l.responses(model, &refs, &rhs, nu)?;
+        let conv: Vec<c64> = ties
+            .iter()
+            .map(|&(o, _)| {
+                let q = model.plant.outputs()[o].quantity;
+                q.conversion_factor(crate::loops::displacement_of(q), nu)
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(PlantBlocks {
+            g_zw: faer::Mat::from_fn(nz, 1, |i, _| r[0][i]),
+            g_zu: faer::Mat::from_fn(nz, nt, |i, j| r[1 + j][i]),
+            g_yw: faer::Mat::from_fn(nt, 1, |i, _| r[0][nz + i] * conv[i]),
+            g_yu: faer::Mat::from_fn(nt, nt, |i, j| r[1 + j][nz + i] * conv[i]),
+        })
+    };
+    let free_free = frf
+        .poles()
+        .iter()
+        .any(|p| p.value.norm() < model.rigid_body_threshold_rad_s);
+    let config = HarmonicConfig {
+        max_harmonics: 4 * model.rotor.blades as usize + 24,
+        rel_tol: 1e-9,
+        zero_harmonic: if free_free {
+            ZeroHarmonicPolicy::FreeFree
+        } else {
+            ZeroHarmonicPolicy::Evaluate
+        },
+    };
+    let r = harmonic_response(dev, &plant, omega_rad_s, &[c64::new(1.0, 0.0)], &config).map_err(
+        |e| RunError::Objective {
+            analysis: a.name.clone(),
+            reason: format!(
+                "harmonic closure of device '{}': {e}",
+                model.devices[pdi].recipe.name
+            ),
+        },
+    )?;
+    let balance = HarmonicBalance {
+        harmonics: r.harmonics,
+        converged: r.converged,
+        last_relative_change: r.last_relative_change,
+        zero_harmonic: r.zero_harmonic.map(|z| {
+            format!(
+                "n = {}: {}",
+                z.n,
+                match z.policy {
+                    ZeroHarmonicPolicy::FreeFree =>
+                        "free-free plant, rigid-body offset fixed to zero",
+                    ZeroHarmonicPolicy::Evaluate => "static compliance evaluated",
+                }
+            )
+        }),
+    };
+    Ok((r.z_at_omega, balance))
+}
+
+/// Floquet stability of a configuration with the periodic device `pdi`: the frequency-response
+/// members closed from their realizations, the periodic device integrated over its period.
+/// Multipliers whose exponent ln(μ)/T lies below the rigid-body threshold (rigid-body modes,
+/// the integrators of derivative channels) are left out of the verdict, as poles are.
+fn periodic_stability(
+    model: &Model,
+    a: &Analysis,
+    built: &Built,
+    c: &Config,
+    pdi: usize,
+    omega_rad_s: f64,
+) -> Result<Verdict, RunError> {
+    use rotorvib_devices::{FloquetConfig, floquet_multipliers};
+    let mut with_p = c.members.clone();
+    with_p.push(pdi);
+    let layout = crate::loops::Layout::new(model, &with_p);
+    let (cl, _) =
+        crate::loops::closed_loop_system(model, &layout, &built.refs(&c.members), omega_rad_s)
+            .map_err(|e| loop_err(a, e))?;
+    let (_, ty, _) = layout
+        .terminals
+        .iter()
+        .find(|(i, _, _)| *i == pdi)
+        .expect("the periodic device is in the layout");
+    let rows: Vec<usize> = ty.iter().map(|&p| 3 * p).collect();
+    let ties = &model.devices[pdi].recipe.ties;
+    let plant = &model.plant;
+    let outputs: Vec<rotorvib_ss::Channel> = ties
+        .iter()
+        .map(|&(o, _)| {
+            rotorvib_ss::Channel::new(
+                format!("{}.displacement", plant.outputs()[o].name),
+                Quantity::Displacement,
+            )
+        })
+        .collect();
+    let ss = rotorvib_ss::StateSpace::new(
+        cl.a().clone(),
+        cl.b().clone(),
+        faer::Mat::from_fn(rows.len(), cl.n_states(), |i, j| cl.c()[(rows[i], j)]),
+        faer::Mat::from_fn(rows.len(), plant.n_inputs(), |i, j| cl.d()[(rows[i], j)]),
+        plant.inputs().to_vec(),
+        outputs,
+    )
+    .map_err(|e| RunError::Plant {
+        analysis: a.name.clone(),
+        source: e,
+    })?;
+    let inputs: Vec<usize> = ties.iter().map(|t| t.1).collect();
+    let outs: Vec<usize> = (0..ties.len()).collect();
+    let dev = built.periodic[pdi].as_deref().expect("a periodic device");
+    let f = floquet_multipliers(
+        &ss,
+        &inputs,
+        &outs,
+        dev,
+        &FloquetConfig {
+            min_steps: 256,
+            max_step_norm: 0.25,
+        },
+    )
+    .map_err(|e| RunError::Objective {
+        analysis: a.name.clone(),
+        reason: format!(
+            "Floquet check of device '{}': {e}",
+            model.devices[pdi].recipe.name
+        ),
+    })?;
+    let t = f.period_s;
+    let mut max_mu = 0.0f64;
+    let mut unstable = Vec::new();
+    for mu in &f.multipliers {
+        let exponent = c64::new(mu.norm().ln() / t, mu.arg() / t);
+        if exponent.norm() < model.rigid_body_threshold_rad_s {
+            continue;
+        }
+        max_mu = max_mu.max(mu.norm());
+        if mu.norm() >= 1.0 {
+            unstable.push([exponent.re, exponent.im]);
+        }
+    }
+    Ok(Verdict {
+        stable: unstable.is_empty(),
+        min_damping_ratio: None,
+        unstable,
+        max_floquet_multiplier: Some(max_mu),
+    })
 }
 
 fn tune(
@@ -823,16 +1156,47 @@ fn tune(
         })
         .collect();
     let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
+    let oerr = |e: rotorvib_objective::ObjectiveError| RunError::Objective {
+        analysis: a.name.clone(),
+        reason: e.to_string(),
+    };
+    // R over the tuned variables; costs on untuned parameters of the set are a constant of J.
+    let tuned_cost = |di: usize, p: &str| {
+        model
+            .parameter_costs
+            .iter()
+            .find(|c| c.device == di && c.parameter == p)
+    };
+    let costs: Vec<rotorvib_objective::ParameterCost> = t
+        .variables
+        .iter()
+        .map(|(di, p, ..)| {
+            let c = tuned_cost(*di, p);
+            rotorvib_objective::ParameterCost {
+                name: format!("{}.{p}", model.devices[*di].recipe.name),
+                weight: c.map_or(0.0, |c| c.weight),
+                reference: c.map_or(1.0, |c| c.reference),
+            }
+        })
+        .collect();
+    let is_tuned = |di: usize, p: &str| t.variables.iter().any(|(d, q, ..)| *d == di && q == p);
+    let sensor_filters = if model.sensors.iter().any(|s| s.iso_weighting.is_some()) {
+        model
+            .sensors
+            .iter()
+            .map(|s| s.iso_weighting.map(|w| w.filter()))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let setup = TuningSetup {
         plant,
         objective,
         cases,
         devices,
-        sensor_weights: SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
-            analysis: a.name.clone(),
-            reason: e.to_string(),
-        })?,
-        parameter_weights: ParameterWeights::zero(t.variables.len()),
+        sensor_weights: SensorWeights::diagonal(&weights).map_err(oerr)?,
+        sensor_filters,
+        parameter_weights: ParameterWeights::diagonal(&costs).map_err(oerr)?,
         variables,
     };
     let mut problem = TuningProblem::new(setup).map_err(terr)?;
@@ -849,7 +1213,19 @@ fn tune(
             max_evaluations: 2000,
         },
     };
-    let report = problem.tune(&config).map_err(terr)?;
+    let mut report = problem.tune(&config).map_err(terr)?;
+    let constant = parameter_cost(
+        model,
+        &set.members,
+        |i| {
+            let k = layout.terminals.iter().position(|(d, _, _)| *d == i)?;
+            Some(problem.devices()[k].device.parameters())
+        },
+        is_tuned,
+    );
+    report.j += constant;
+    report.j_start += constant;
+    report.pi_percent = rotorvib_objective::pi_percent(report.j, report.j0);
     let parameters: Vec<TunedValue> = report
         .parameters
         .iter()
@@ -938,11 +1314,6 @@ fn rpm(
     samples: usize,
 ) -> Result<(Vec<RpmRecord>, CsvTable), RunError> {
     let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
-    let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
-    let w_sensors = SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
-        analysis: a.name.clone(),
-        reason: e.to_string(),
-    })?;
     let (base, sets) = configs(model, a);
     let omega0 = model.rotor.omega_rad_s;
     let mut records = Vec::new();
@@ -970,7 +1341,7 @@ fn rpm(
                 omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
             let om = per_rev * omega_rotor;
             // Devices that turn with the rotor follow its speed.
-            for d in built.devices.iter_mut() {
+            for d in built.devices.iter_mut().flatten() {
                 if d.parameters()
                     .iter()
                     .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
@@ -986,7 +1357,7 @@ fn rpm(
                 .response(model, &built.refs(&base.members), &w, om)
                 .map_err(|e| loop_err(a, e))?;
             let index = PerformanceIndex::new_flat(
-                w_sensors.clone(),
+                sensor_weights_at(model, om, a)?,
                 ParameterWeights::zero(0),
                 &[1.0],
                 &z0,
@@ -995,13 +1366,15 @@ fn rpm(
                 analysis: a.name.clone(),
                 reason: e.to_string(),
             })?;
-            let mut push = |label: String, z: &[c64]| -> Result<(), RunError> {
-                let v = index
+            let mut push = |label: String, z: &[c64], cost: f64| -> Result<(), RunError> {
+                let mut v = index
                     .evaluate_flat(z, &[])
                     .map_err(|e| RunError::Objective {
                         analysis: a.name.clone(),
                         reason: e.to_string(),
                     })?;
+                v.j += cost;
+                v.pi_percent = rotorvib_objective::pi_percent(v.j, v.j0);
                 let rpm = omega_rotor * 60.0 / (2.0 * PI);
                 table.rows.push(vec![
                     CsvCell::Text(lc.name.clone()),
@@ -1023,17 +1396,23 @@ fn rpm(
                 });
                 Ok(())
             };
-            push("nominal".into(), &z0)?;
+            push("nominal".into(), &z0, 0.0)?;
             for (c, l) in sets.iter().zip(&set_loops) {
                 let (z, _) = l
                     .response(model, &built.refs(&c.members), &w, om)
                     .map_err(|e| loop_err(a, e))?;
-                push(c.label.join("+"), &z)?;
+                let cost = parameter_cost(
+                    model,
+                    &c.treatments,
+                    |i| Some(built.parameters(i)),
+                    |_, _| false,
+                );
+                push(c.label.join("+"), &z, cost)?;
             }
         }
     }
     // Back to the nominal rotor speed.
-    for d in built.devices.iter_mut() {
+    for d in built.devices.iter_mut().flatten() {
         if d.parameters()
             .iter()
             .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
@@ -1098,7 +1477,8 @@ fn sweep(
             .members
             .iter()
             .flat_map(|&di| {
-                built.devices[di]
+                built
+                    .lti(di)
                     .internal_outputs()
                     .into_iter()
                     .map(move |n| (di, format!("{}.{n}.az", model.devices[di].recipe.name)))
@@ -1114,13 +1494,13 @@ fn sweep(
                         .map_err(|e| loop_err(a, e))?;
                     let mut acc = Vec::new();
                     for &di in &c.members {
-                        if built.devices[di].internal_outputs().is_empty() {
+                        if built.lti(di).internal_outputs().is_empty() {
                             continue;
                         }
                         let yd = l
                             .terminal_displacements(model, di, &y, om)
                             .map_err(|e| loop_err(a, e))?;
-                        let x = built.devices[di].internal_motion(om, &yd).map_err(|e| {
+                        let x = built.lti(di).internal_motion(om, &yd).map_err(|e| {
                             RunError::Objective {
                                 analysis: a.name.clone(),
                                 reason: format!("device '{}': {e}", model.devices[di].recipe.name),

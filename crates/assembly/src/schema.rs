@@ -35,6 +35,35 @@ pub struct ScenarioSpec {
     /// What to compute.
     #[serde(default)]
     pub analyses: Vec<Spanned<AnalysisSpec>>,
+    /// The objective's frequency weighting and parameter costs (the sensor weights W are in
+    /// `[[sensors]]`).
+    pub objective: Option<Spanned<ObjectiveSpec>>,
+}
+
+/// `[objective]`: J = Σ wᵢ|hᵢ(ω) zᵢ|² + Σ r_k (g_k/g_ref,k)².
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveSpec {
+    /// `none` (default) or `seated`: ISO 2631-1 weighting of every acceleration sensor that names
+    /// none itself, Wk on z and Wd on x and y (a seated person's translational axes).
+    pub iso_weighting: Option<Spanned<String>>,
+    /// R (diagonal): a cost on device parameters, the paper's gᴴRg.
+    #[serde(default)]
+    pub parameter_costs: Vec<Spanned<ParameterCostSpec>>,
+}
+
+/// One diagonal entry of R: `weight · (value / reference)²`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterCostSpec {
+    /// Device name (a treatment).
+    pub device: Spanned<String>,
+    /// Parameter name (SI, unit in the name), e.g. `beater_mass_kg`.
+    pub parameter: Spanned<String>,
+    /// Dimensionless weight (≥ 0): the cost when the parameter equals `reference`.
+    pub weight: Spanned<f64>,
+    /// Reference value in the parameter's SI unit (> 0).
+    pub reference: Spanned<f64>,
 }
 
 /// `[[devices]]`: a device attached to plant channels.
@@ -212,6 +241,9 @@ pub struct SensorSpec {
     pub channel: Spanned<String>,
     /// Weight in J = Σ wᵢ|zᵢ|², in 1/(unit of the channel)² (default 1).
     pub weight: Option<Spanned<f64>>,
+    /// ISO 2631-1 frequency weighting of this (acceleration) sensor: `Wk`, `Wd`, `Wc`, `We`,
+    /// `Wj`, `Wf` or `none` (default: the `[objective]` table's `iso_weighting`).
+    pub iso_weighting: Option<Spanned<String>>,
 }
 
 /// `[[analyses]]`.

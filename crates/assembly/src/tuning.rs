@@ -48,8 +48,8 @@ use rotorvib_objective::optimize::{
     multi_start,
 };
 use rotorvib_objective::{
-    BandStatistic, ObjectiveError, ParameterWeights, PerformanceIndex, SensorWeights, band_value,
-    pi_percent,
+    BandStatistic, FrequencyWeighting, ObjectiveError, ParameterWeights, PerformanceIndex,
+    SensorWeights, band_value, pi_percent,
 };
 use rotorvib_ss::{
     FrequencyResponse, ILL_POSED_RCOND, LoopBlocks, Parallelism, Quantity, SsError, StateSpace,
@@ -583,6 +583,9 @@ pub struct TuningSetup {
     pub devices: Vec<AttachedDevice>,
     /// W over the z outputs.
     pub sensor_weights: SensorWeights,
+    /// Per-sensor frequency weightings hᵢ (ISO 2631-1): each sample's W is `Hᴴ W H` at its own
+    /// ω ([`SensorWeights::iso_weighted`]); empty for none.
+    pub sensor_filters: Vec<Option<FrequencyWeighting>>,
     /// R over the tuning variables (in their SI units), `ParameterWeights::zero(n)` for none.
     pub parameter_weights: ParameterWeights,
     /// The tuning variables (may be empty for evaluation only).
@@ -749,6 +752,7 @@ struct Scratch {
 ///     cases: vec![LoadCase { name: "hub".into(), weight: 1.0, load: vec![c64::new(1.0, 0.0)] }],
 ///     devices: vec![AttachedDevice { name: "tma".into(), device: Box::new(tma), terminal_rows: vec![0], force_columns: vec![0] }],
 ///     sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
+///     sensor_filters: Vec::new(),
 ///     parameter_weights: ParameterWeights::zero(1),
 ///     variables: vec![TuningVariable { device: 0, parameter: "stiffness_n_per_m".into(), lower: 0.1, upper: 1.0,
 ///                                      start: None, scale: VariableScale::Logarithmic }],
@@ -797,6 +801,7 @@ impl TuningProblem {
             cases,
             mut devices,
             sensor_weights,
+            sensor_filters,
             parameter_weights,
             variables,
         } = setup;
@@ -824,6 +829,12 @@ impl TuningProblem {
             return Err(TuningError::Shape(format!(
                 "sensor weights cover {} outputs, the plant has {nz} performance outputs",
                 sensor_weights.len()
+            )));
+        }
+        if !sensor_filters.is_empty() && sensor_filters.len() != nz {
+            return Err(TuningError::Shape(format!(
+                "sensor frequency weightings cover {} outputs, the plant has {nz} performance outputs",
+                sensor_filters.len()
             )));
         }
         if parameter_weights.len() != variables.len() {
@@ -953,8 +964,13 @@ impl TuningProblem {
                     omega_rad_s: omega,
                     reason: e.to_string(),
                 })?;
+            let w_k = if sensor_filters.is_empty() {
+                sensor_weights.clone()
+            } else {
+                sensor_weights.iso_weighted(&sensor_filters, omega)?
+            };
             let index = PerformanceIndex::new_flat(
-                sensor_weights.clone(),
+                w_k,
                 parameter_weights.clone(),
                 &weights,
                 &problem.scratch.z,

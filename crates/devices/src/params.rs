@@ -147,7 +147,14 @@ fn read(net: &Network, i: usize, prop: Property) -> f64 {
 /// yourself (usually through a [`ParameterTable`]).
 #[macro_export]
 macro_rules! forward_device_to_network {
-    ($field:ident) => {
+    (@mass $field:ident) => {
+        fn added_mass_kg(&self) -> f64 {
+            $crate::Device::added_mass_kg(&self.$field)
+        }
+    };
+    (@mass $field:ident $mass:ident) => {};
+    // `forward_device_to_network!(net, own_mass)`: the device defines `added_mass_kg` itself.
+    ($field:ident $(, $mass:ident)?) => {
         fn dynamic_stiffness_into(
             &self,
             omega_rad_s: f64,
@@ -158,9 +165,7 @@ macro_rules! forward_device_to_network {
         fn terminals(&self) -> &[$crate::Terminal] {
             $crate::Device::terminals(&self.$field)
         }
-        fn added_mass_kg(&self) -> f64 {
-            $crate::Device::added_mass_kg(&self.$field)
-        }
+        $crate::forward_device_to_network!(@mass $field $($mass)?);
         fn role(&self) -> $crate::Role {
             $crate::Device::role(&self.$field)
         }

@@ -937,6 +937,16 @@ pub fn floquet_multipliers<D: PeriodicDevice + ?Sized>(
         }
         Ok(acl)
     };
+    // A constant diagonal similarity D⁻¹ A(t) D (powers of two, exact) leaves the multipliers
+    // unchanged and brings ‖A‖ down to about its spectral radius: a plant in modal form has
+    // entries ω² against 1, so the unbalanced norm would ask for ω_max·T/h steps too many.
+    let scale = balancing_scale(&build(0.0)?);
+    let build = |t: f64| -> Result<Mat<f64>, DeviceError> {
+        let m = build(t)?;
+        Ok(Mat::from_fn(ncl, ncl, |i, j| {
+            m[(i, j)] * scale[j] / scale[i]
+        }))
+    };
     // Step size from the largest ∞-norm over a few samples of the period.
     let mut norm = 0.0f64;
     for s in 0..8 {
@@ -976,6 +986,49 @@ pub fn floquet_multipliers<D: PeriodicDevice + ?Sized>(
 }
 
 /// Inverse of a small well-conditioned matrix through the pivoted solve (None if singular).
+/// Osborne's diagonal balancing in powers of two: `d` with the off-diagonal row and column
+/// 1-norms of D⁻¹AD about equal (Parlett–Reinsch), for the step-size rule of the Floquet check.
+fn balancing_scale(a: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut d = vec![1.0f64; n];
+    for _ in 0..64 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0f64, 0.0f64);
+            for j in 0..n {
+                if j != i {
+                    c += (a[(j, i)] * d[i] / d[j]).abs();
+                    r += (a[(i, j)] * d[j] / d[i]).abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0f64;
+            let s = c + r;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if (cc + rr) < 0.95 * s {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
+}
+
 fn invert_small(m: &Mat<f64>) -> Option<Mat<f64>> {
     let n = m.nrows();
     if n == 0 {

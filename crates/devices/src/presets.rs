@@ -841,7 +841,12 @@ impl IsotropicMva {
 }
 
 impl Device for IsotropicMva {
-    forward_device_to_network!(net);
+    forward_device_to_network!(net, own_mass);
+    /// One absorber mass m moving in x and y: the network carries it on two DOFs, but the
+    /// helicopter gains m, not 2m.
+    fn added_mass_kg(&self) -> f64 {
+        self.net.added_mass_kg() / 2.0
+    }
     fn parameters(&self) -> Vec<Parameter> {
         self.table.parameters(&self.net)
     }

@@ -473,7 +473,7 @@ fn floquet_multipliers_of_an_isotropic_loop_are_exponentials_of_its_poles() {
     .unwrap();
     let cfg = FloquetConfig {
         min_steps: 200,
-        max_step_norm: 0.2,
+        max_step_norm: 0.02,
     };
     let f = floquet_multipliers(&hub.state_space(), &[0, 1], &[0, 1], &ab.device(), &cfg).unwrap();
     assert!((f.period_s - PI / rotor).abs() < 1e-15);
