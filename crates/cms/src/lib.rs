@@ -54,6 +54,7 @@ mod export;
 mod linalg;
 mod model;
 mod modes;
+pub mod rotor;
 mod system;
 
 pub use cb::{
@@ -71,6 +72,11 @@ pub use model::{
     Beam, Bushing, BushingLocation, LumpedMass, Model, Rbe2, Rod, RodMass, RodStiffness, Spc,
 };
 pub use modes::{Modes, ModesConfig, normal_modes};
+pub use rotor::{
+    BladeInertiaAtHub, BladeMotion, BladeProperties, ColemanTransform, DofLoad, DofOutput, HubDofs,
+    MultibladeCoordinate, MultibladeHarmonic, RotationSense, RotorChannelNames, RotorConfig,
+    RotorError, RotorModel, SecondOrderModel, coleman_transform, multiblade_harmonics,
+};
 pub use system::{
     JoinConfig, JoinReport, Joint, NodeMatching, System, TripletStorage, assemble,
     dense_from_triplets,

@@ -35,6 +35,7 @@ mod error;
 mod linalg;
 mod network;
 mod params;
+pub mod pendulum;
 mod periodic;
 mod presets;
 mod realization;
@@ -45,6 +46,10 @@ pub use error::DeviceError;
 pub use faer;
 pub use network::{Element, ElementKind, MAX_INLINE_DOFS, Network, Property, SpringProps};
 pub use params::{ParameterTable, TiedParameter};
+pub use pendulum::{
+    HubPendulumConfig, HubPendulumSet, PendulumPlane, SpinDirection, in_plane_pendulum_omega,
+    out_of_plane_pendulum_omega, pendulum_length_m,
+};
 pub use periodic::{
     AnisotropicMva, AnisotropicMvaConfig, FloquetConfig, FloquetResult, HarmonicComponent,
     HarmonicConfig, HarmonicError, HarmonicResponse, PeriodicDevice, PlantBlocks,
