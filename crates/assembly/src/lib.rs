@@ -20,6 +20,7 @@
 
 pub mod devices;
 pub mod diag;
+pub mod family;
 pub mod loops;
 pub mod model;
 pub mod modes;

@@ -10,7 +10,7 @@
 //!
 //! Devices are attached in the frequency domain by [`LoopBlocks::close`]
 //! (`y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`) or in state space by [`feedback`]
-//! (python-control's semantics). [`poles`], [`damp`] and [`stability`] give the modal figures and
+//! (python-control's semantics). [`poles()`], [`damp`] and [`stability`] give the modal figures and
 //! the verdict, with rigid-body poles reported apart.
 //!
 //! This crate knows no files, no TOML and no device physics: those live above it. Conventions
@@ -18,14 +18,21 @@
 //! docs/theory.md.
 #![deny(missing_docs)]
 
+pub mod blocks;
 pub mod channel;
 pub mod error;
 pub mod freqresp;
 pub mod interconnect;
 pub mod poles;
+pub mod signals;
 pub mod statespace;
 pub mod synth;
 
+pub use blocks::{
+    ActuatorBandwidth, BlockError, FlightModel, FlightPoleReport, RigidModeMap, RigidSubstitution,
+    ServoActuator, Substituted, classify_flight_poles, flight_block, rigid_accel_rows,
+    servo_actuator, substitute_rigid_body,
+};
 pub use channel::{Channel, Quantity};
 pub use error::SsError;
 pub use freqresp::{
@@ -37,4 +44,8 @@ pub use interconnect::{
     static_gain,
 };
 pub use poles::{PoleClass, PoleInfo, Stability, damp, poles, stability};
+pub use signals::{
+    AlgebraicLoopPolicy, Connection, ImplicitConnections, InterconnectSpec, Interconnected,
+    SignalError, Subsystem, interconnect,
+};
 pub use statespace::StateSpace;
