@@ -1,7 +1,11 @@
 # rotorvib recipes; CI (.ci/run) runs fmt-check, lint and test exactly as below.
 
-# Run the example scenario of the README.
+# Run the default scenario of the README (the generic 5-blade helicopter).
 run:
+    cargo run --release -- run scenarios/generic-5-blade.toml
+
+# The small five-mass example of the user guide.
+run-example:
     cargo run --release -- run scenarios/example-plant.toml
 
 # The frequency response of the example plant's matrices.

@@ -784,10 +784,10 @@ fn check_blocks<E: std::fmt::Display + std::fmt::Debug>(
 /// Settings of [`floquet_multipliers`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FloquetConfig {
-    /// The fewest RK4 steps per period.
+    /// The fewest Magnus steps per period.
     pub min_steps: usize,
-    /// The largest `h·‖A_cl(t)‖_∞` allowed per step (0.05 gives about 1e-9 relative accuracy
-    /// per step on the fastest mode).
+    /// The largest `h·max_t ‖A_cl(t) − A_cl(0)‖_∞` (balanced) allowed per step: the time-varying
+    /// part's size per step (0.05 resolves it to about 1e-9).
     pub max_step_norm: f64,
 }
 
@@ -800,12 +800,15 @@ pub struct FloquetResult {
     pub max_floquet_multiplier: f64,
     /// The period T = 2π/Ω_p, s (π/Ω for the mast absorber).
     pub period_s: f64,
-    /// RK4 steps used over the period.
+    /// Magnus steps used over the period.
     pub steps: usize,
 }
 
 /// Floquet multipliers of a plant closed by a periodic device, from the monodromy matrix over
-/// one period T = 2π/Ω_p, integrated by classical RK4 (Φ̇ = A_cl(t) Φ, Φ(0) = I).
+/// one period T = 2π/Ω_p (Φ̇ = A_cl(t) Φ, Φ(0) = I), integrated by the fourth-order Magnus
+/// method with exact matrix exponentials (two Gauss points and their commutator per step), after
+/// a constant power-of-two diagonal balancing of A_cl. A time-invariant loop is propagated exactly
+/// (μ = e^{λT}); the step count resolves the time-varying part only.
 ///
 /// The plant `ẋ = A x + B u`, `y = C x` is given with the indices of the device's force inputs
 /// and terminal displacement outputs (in the device's terminal order), u = −f_A. The device's
@@ -947,31 +950,34 @@ pub fn floquet_multipliers<D: PeriodicDevice + ?Sized>(
             m[(i, j)] * scale[j] / scale[i]
         }))
     };
-    // Step size from the largest ∞-norm over a few samples of the period.
-    let mut norm = 0.0f64;
-    for s in 0..8 {
-        let m = build(period * s as f64 / 8.0)?;
+    // Fourth-order Magnus steps with exact exponentials: the constant part of A_cl (the plant,
+    // stiff elastic modes included) is propagated exactly whatever h, so the step only has to
+    // resolve the device's variation at Ω_p. h is set by the varying part's balanced ∞-norm.
+    let a_ref = build(0.0)?;
+    let mut var_norm = 0.0f64;
+    let mut samples = Vec::with_capacity(8);
+    for s in 1..8 {
+        samples.push(build(period * s as f64 / 8.0)?);
+    }
+    for m in &samples {
         for i in 0..ncl {
-            norm = norm.max((0..ncl).map(|j| m[(i, j)].abs()).sum());
+            var_norm = var_norm.max((0..ncl).map(|j| (m[(i, j)] - a_ref[(i, j)]).abs()).sum());
         }
     }
     let steps = config
         .min_steps
-        .max((period * norm / config.max_step_norm.max(1e-6)).ceil() as usize)
+        .max((period * var_norm / config.max_step_norm.max(1e-6)).ceil() as usize)
         .max(1);
     let hstep = period / steps as f64;
+    let (g1, g2) = (0.5 - 3f64.sqrt() / 6.0, 0.5 + 3f64.sqrt() / 6.0);
+    let comm = 3f64.sqrt() / 12.0 * hstep * hstep;
     let mut phi = Mat::from_fn(ncl, ncl, |i, j| if i == j { 1.0 } else { 0.0 });
-    let mut a_prev = build(0.0)?;
     for s in 0..steps {
         let t = s as f64 * hstep;
-        let a_mid = build(t + 0.5 * hstep)?;
-        let a_end = build(t + hstep)?;
-        let k1 = &a_prev * &phi;
-        let k2 = &a_mid * &(&phi + &k1 * (0.5 * hstep));
-        let k3 = &a_mid * &(&phi + &k2 * (0.5 * hstep));
-        let k4 = &a_end * &(&phi + &k3 * hstep);
-        phi = &phi + (&k1 + &k2 * 2.0 + &k3 * 2.0 + &k4) * (hstep / 6.0);
-        a_prev = a_end;
+        let a1 = build(t + g1 * hstep)?;
+        let a2 = build(t + g2 * hstep)?;
+        let omega = (&a1 + &a2) * (0.5 * hstep) + (&a2 * &a1 - &a1 * &a2) * comm;
+        phi = expm(&omega) * &phi;
     }
     let multipliers = phi.eigenvalues().map_err(|_| {
         bad("the eigenvalue solver did not converge on the monodromy matrix".into())
@@ -1027,6 +1033,30 @@ fn balancing_scale(a: &Mat<f64>) -> Vec<f64> {
         }
     }
     d
+}
+
+/// e^X by scaling and squaring of a degree-18 Taylor polynomial (‖X/2^s‖₁ ≤ 1/2: truncation
+/// below 1e-21 relative), Horner's scheme.
+fn expm(x: &Mat<f64>) -> Mat<f64> {
+    let n = x.nrows();
+    let norm = (0..n)
+        .map(|j| (0..n).map(|i| x[(i, j)].abs()).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let y = x * (0.5f64).powi(s);
+    let eye = Mat::<f64>::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 });
+    let mut e = eye.clone();
+    for k in (1..=18).rev() {
+        e = &eye + (&y * &e) * (1.0 / k as f64);
+    }
+    for _ in 0..s {
+        e = &e * &e;
+    }
+    e
 }
 
 fn invert_small(m: &Mat<f64>) -> Option<Mat<f64>> {
