@@ -490,3 +490,48 @@ fn list_shows_presets_and_analyses() {
         assert!(out.contains(k), "{k} missing from:\n{out}");
     }
 }
+
+#[test]
+fn normalize_by_divides_the_recorded_outputs_too_giving_the_seat_transmissibility() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    run_ok(&[
+        "run",
+        &example().to_string_lossy(),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    let text = std::fs::read_to_string(out.join("floor-sweep.csv")).unwrap();
+    let mut values = std::collections::HashMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (re, im): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
+        values.insert((f[1].to_string(), f[2].to_string(), f[3].to_string()), (re, im));
+    }
+    let mut checked = 0;
+    let mut davi_at_25 = None;
+    for ((dev, freq, ch), &(re, im)) in &values {
+        if ch != "seat.az/cockpit.az" {
+            continue;
+        }
+        let (sr, si) = values[&(dev.clone(), freq.clone(), "seat.az".to_string())];
+        let (cr, ci) = values[&(dev.clone(), freq.clone(), "cockpit.az".to_string())];
+        // (s / c) by hand.
+        let d = cr * cr + ci * ci;
+        let (qr, qi) = ((sr * cr + si * ci) / d, (si * cr - sr * ci) / d);
+        let scale = (qr * qr + qi * qi).sqrt();
+        assert!(
+            ((re - qr).powi(2) + (im - qi).powi(2)).sqrt() <= 1e-12 * scale.max(1e-300),
+            "{dev} {freq}: {re},{im} vs {qr},{qi}"
+        );
+        checked += 1;
+        let f: f64 = freq.parse().unwrap();
+        if dev == "davi" && (f - 25.0).abs() < 0.2 {
+            davi_at_25 = Some(scale);
+        }
+    }
+    assert!(checked >= 400, "{checked}");
+    // The DAVI's antiresonance: the seat moves a small fraction of the floor near N_b/rev.
+    let t = davi_at_25.expect("a point near 25 Hz");
+    assert!(t < 0.1, "seat/floor near 25 Hz with the DAVI: {t}");
+}

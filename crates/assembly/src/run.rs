@@ -1462,6 +1462,17 @@ fn sweep(
         "abs",
     ]);
     let mut peaks = Vec::new();
+    // With normalize_by, every other recorded output of the reference's quantity is also divided
+    // by it (the seat's acceleration over the floor's: the transmissibility of Figs. 9–12).
+    let ratio_outputs: Vec<usize> = match normalize_by {
+        Some(pos) => (0..outputs.len())
+            .filter(|&i| {
+                i != pos
+                    && plant.outputs()[outputs[i]].quantity == plant.outputs()[outputs[pos]].quantity
+            })
+            .collect(),
+        None => Vec::new(),
+    };
     let mut all = vec![base];
     all.extend(sets);
     for c in &all {
@@ -1523,6 +1534,8 @@ fn sweep(
                         }
                         let ratios: Vec<c64> = acc.iter().map(|v| v / r).collect();
                         acc.extend(ratios);
+                        // Recorded outputs of the reference's quantity (seat to floor).
+                        acc.extend(ratio_outputs.iter().map(|&i| z[i] / r));
                     }
                     progress(Progress::Step { n: 1 });
                     Ok((z, acc))
@@ -1542,6 +1555,11 @@ fn sweep(
                         .iter()
                         .flat_map(|r| internals.iter().map(move |(_, n)| format!("{n}/{r}"))),
                 )
+                .chain(reference.iter().flat_map(|r| {
+                    ratio_outputs
+                        .iter()
+                        .map(move |&i| format!("{}/{r}", plant.outputs()[outputs[i]].name))
+                }))
                 .collect();
             let first = data.curves.len();
             for (i, n) in names.iter().enumerate() {
