@@ -506,7 +506,10 @@ fn normalize_by_divides_the_recorded_outputs_too_giving_the_seat_transmissibilit
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let (re, im): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
-        values.insert((f[1].to_string(), f[2].to_string(), f[3].to_string()), (re, im));
+        values.insert(
+            (f[1].to_string(), f[2].to_string(), f[3].to_string()),
+            (re, im),
+        );
     }
     let mut checked = 0;
     let mut davi_at_25 = None;

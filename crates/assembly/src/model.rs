@@ -6,7 +6,7 @@
 use crate::devices::{DeviceRecipe, PRESETS};
 use crate::diag::{Diagnostic, Diagnostics, format_diagnostics};
 use crate::schema::{AnalysisSpec, ChannelSpec, DeviceSpec, PlantSpec, ScenarioSpec};
-use crate::structure::{StructureError, StructureModel, load_structure, structure_plant};
+use crate::structure::{StructureError, StructureModel, load_structure};
 use faer::{Mat, c64};
 use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
 use rotorvib_human::CushionConfig;
@@ -303,7 +303,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         );
     }
     let rotor = validate_rotor(&spec, &mut d);
-    let built = build_plant(spec.plant.get_ref(), &spec.plant, &base, &mut d);
+    let built = build_plant(spec.plant.get_ref(), &spec.plant, &base, rotor, &mut d);
     let load_cases = validate_loads(&spec, &built.channels, rotor, &mut d);
     let sensors = validate_sensors(&spec, &built.channels, &built.axes, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
@@ -915,6 +915,7 @@ fn build_plant(
     p: &PlantSpec,
     whole: &Spanned<PlantSpec>,
     base: &Path,
+    rotor: Option<Rotor>,
     d: &mut Diagnostics,
 ) -> BuiltPlant {
     let mut built = BuiltPlant {
@@ -937,7 +938,7 @@ fn build_plant(
             }
         }
         "structure" => {
-            build_structure_plant(p, whole, base, d, &mut built);
+            build_structure_plant(p, whole, base, rotor, d, &mut built);
             return built;
         }
         other => {
@@ -1122,6 +1123,7 @@ fn build_structure_plant(
     p: &PlantSpec,
     whole: &Spanned<PlantSpec>,
     base: &Path,
+    rotor: Option<Rotor>,
     d: &mut Diagnostics,
     built: &mut BuiltPlant,
 ) {
@@ -1224,18 +1226,153 @@ fn build_structure_plant(
             .collect(),
     };
     built.axes = model.output_axes.clone();
-    match structure_plant(&model) {
-        Ok((ss, axes)) => {
-            built.channels = PlantChannels {
-                inputs: ss.inputs().to_vec(),
-                outputs: ss.outputs().to_vec(),
+    let rotor_cfg = p
+        .rotor
+        .as_ref()
+        .filter(|r| r.get_ref().enabled.unwrap_or(true))
+        .and_then(|r| rotor_config(r, rotor, &built.channels, d).map(|c| (r, c)));
+    match crate::structure::export_structure(&model) {
+        Ok(mm) => {
+            let mut axes = model.output_axes.clone();
+            let ss = match rotor_cfg {
+                None => Some(mm.state_space),
+                Some((r, (cfg, hub))) => {
+                    let hub: Vec<&str> = hub.iter().map(String::as_str).collect();
+                    match rotorvib_cms::RotorModel::new(cfg)
+                        .and_then(|rm| rm.attach_to_modal_plant(&mm, &hub, "rotor"))
+                    {
+                        Ok(ss) => {
+                            // The multiblade coordinates are outputs too (rad).
+                            axes.extend(
+                                ss.outputs()[axes.len()..]
+                                    .iter()
+                                    .map(|c| c.name.trim_start_matches("rotor.").to_string()),
+                            );
+                            Some(ss)
+                        }
+                        Err(e) => {
+                            d.at(&r.span(), format!("plant.rotor: {e}"));
+                            None
+                        }
+                    }
+                }
             };
-            built.axes = axes;
-            built.plant = Some(ss);
+            if let Some(ss) = ss {
+                built.channels = PlantChannels {
+                    inputs: ss.inputs().to_vec(),
+                    outputs: ss.outputs().to_vec(),
+                };
+                built.axes = axes;
+                built.plant = Some(ss);
+            }
         }
         Err(e) => report_structure_error(&e, &rel.span(), d),
     }
     built.structure = Some(model);
+}
+
+/// The rotor of `[plant.rotor]` with N_b and Ω from `[rotor]`, and its hub outputs.
+fn rotor_config(
+    r: &Spanned<crate::schema::RotorPlantSpec>,
+    rotor: Option<Rotor>,
+    channels: &PlantChannels,
+    d: &mut Diagnostics,
+) -> Option<(rotorvib_cms::RotorConfig, Vec<String>)> {
+    use rotorvib_cms::{BladeInertiaAtHub, BladeProperties, HubDofs, RotationSense, RotorConfig};
+    let s = r.get_ref();
+    let hub = s.hub_outputs.get_ref().clone();
+    let hub_dofs = match hub.len() {
+        3 => Some(HubDofs::Translations),
+        5 => Some(HubDofs::TranslationsAndTilt),
+        n => {
+            d.at(
+                &s.hub_outputs.span(),
+                format!("plant.rotor.hub_outputs: give 3 (x, y, z displacements) or 5 (and the rotations about x and y), got {n}"),
+            );
+            None
+        }
+    };
+    let mut ok = hub_dofs.is_some();
+    for (k, h) in hub.iter().enumerate() {
+        let want = if k < 3 {
+            Quantity::Displacement
+        } else {
+            Quantity::Rotation
+        };
+        match channels.outputs.iter().find(|c| c.name == *h) {
+            Some(c) if c.quantity == want => {}
+            Some(c) => {
+                d.at(
+                    &s.hub_outputs.span(),
+                    format!(
+                        "plant.rotor.hub_outputs: '{h}' is {}, expected {want}",
+                        c.quantity
+                    ),
+                );
+                ok = false;
+            }
+            None => {
+                d.at(
+                    &s.hub_outputs.span(),
+                    format!("plant.rotor.hub_outputs: no structure output named '{h}'"),
+                );
+                ok = false;
+            }
+        }
+    }
+    let rotation = match s
+        .rotation
+        .as_ref()
+        .map(|v| (v.get_ref().as_str(), v.span()))
+    {
+        None | Some(("counter-clockwise", _)) => RotationSense::CounterClockwiseFromAbove,
+        Some(("clockwise", _)) => RotationSense::ClockwiseFromAbove,
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("plant.rotor.rotation '{other}' is not counter-clockwise or clockwise"),
+            );
+            ok = false;
+            RotationSense::CounterClockwiseFromAbove
+        }
+    };
+    let inertia = match s
+        .blade_inertia
+        .as_ref()
+        .map(|v| (v.get_ref().as_str(), v.span()))
+    {
+        None | Some(("in-structure", _)) => BladeInertiaAtHub::AlreadyInStructure,
+        Some(("added", _)) => BladeInertiaAtHub::Included,
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("plant.rotor.blade_inertia '{other}' is not in-structure or added"),
+            );
+            ok = false;
+            BladeInertiaAtHub::AlreadyInStructure
+        }
+    };
+    let (Some(rotor), Some(hub_dofs), true) = (rotor, hub_dofs, ok) else {
+        return None;
+    };
+    let cfg = RotorConfig {
+        blades: rotor.blades as usize,
+        blade: BladeProperties {
+            mass_kg: *s.blade_mass_kg.get_ref(),
+            first_moment_kg_m: *s.blade_first_moment_kg_m.get_ref(),
+            inertia_kg_m2: *s.blade_inertia_kg_m2.get_ref(),
+            hinge_offset_m: *s.hinge_offset_m.get_ref(),
+            flap_freq_hz: *s.flap_freq_hz.get_ref(),
+            lag_freq_hz: *s.lag_freq_hz.get_ref(),
+            flap_damping_ratio: *s.flap_damping_ratio.get_ref(),
+            lag_damping_ratio: *s.lag_damping_ratio.get_ref(),
+        },
+        rotor_speed_rad_s: rotor.omega_rad_s,
+        rotation,
+        hub_dofs,
+        blade_inertia_at_hub: inertia,
+    };
+    Some((cfg, hub))
 }
 
 /// One scenario diagnostic per problem of a structure file, at the scenario's `structure` key,

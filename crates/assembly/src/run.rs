@@ -1468,7 +1468,8 @@ fn sweep(
         Some(pos) => (0..outputs.len())
             .filter(|&i| {
                 i != pos
-                    && plant.outputs()[outputs[i]].quantity == plant.outputs()[outputs[pos]].quantity
+                    && plant.outputs()[outputs[i]].quantity
+                        == plant.outputs()[outputs[pos]].quantity
             })
             .collect(),
         None => Vec::new(),

@@ -191,6 +191,41 @@ pub struct PlantSpec {
     /// Poles below this natural frequency (Hz) are rigid-body poles (default 0.01 Hz, or the
     /// structure's `rigid_threshold_hz` for a structure plant).
     pub rigid_body_threshold_hz: Option<Spanned<f64>>,
+    /// Structure plant: the rotor's blades in multiblade coordinates, coupled to the hub.
+    pub rotor: Option<Spanned<RotorPlantSpec>>,
+}
+
+/// `[plant.rotor]`: the first flap and lag mode of each blade, in multiblade coordinates, coupled
+/// to the structure's hub (docs/rotor-multiblade.md). N_b and Ω come from `[rotor]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorPlantSpec {
+    /// `true` (default) attaches the rotor; `false` keeps the table but leaves the plant alone.
+    pub enabled: Option<bool>,
+    /// The hub node's displacement outputs along global x, y, z (and rotation outputs about x,
+    /// y for the hub tilt), in that order.
+    pub hub_outputs: Spanned<Vec<String>>,
+    /// Blade mass outboard of the hinge M_b, kg.
+    pub blade_mass_kg: Spanned<f64>,
+    /// First mass moment about the hinge S_b, kg·m.
+    pub blade_first_moment_kg_m: Spanned<f64>,
+    /// Flap/lag inertia about the hinge I_b, kg·m².
+    pub blade_inertia_kg_m2: Spanned<f64>,
+    /// Hinge offset from the rotor axis e, m.
+    pub hinge_offset_m: Spanned<f64>,
+    /// First flap frequency in the rotating frame at Ω, Hz.
+    pub flap_freq_hz: Spanned<f64>,
+    /// First lag frequency in the rotating frame at Ω, Hz.
+    pub lag_freq_hz: Spanned<f64>,
+    /// Flap damping ratio (structural and aerodynamic).
+    pub flap_damping_ratio: Spanned<f64>,
+    /// Lag damping ratio (the lag damper).
+    pub lag_damping_ratio: Spanned<f64>,
+    /// `counter-clockwise` (default, from +x towards +y seen from above) or `clockwise`.
+    pub rotation: Option<Spanned<String>>,
+    /// `in-structure` (default: the structure already lumps the blades' mass at the hub) or
+    /// `added`.
+    pub blade_inertia: Option<Spanned<String>>,
 }
 
 /// One channel of a state-space plant.

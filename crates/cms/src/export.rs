@@ -253,6 +253,10 @@ pub struct ModalModel {
     pub two_zeta_omega: Vec<f64>,
     /// Rigid-body flags of the kept modes.
     pub rigid: Vec<bool>,
+    /// The modal weight of every output on every kept mode (p × modes): the output's
+    /// displacement or rotation per unit modal coordinate, whatever its measure (so an
+    /// acceleration output is `Σ wᵢ η̈ᵢ`, rigid-body modes included).
+    pub output_weights: Mat<f64>,
     /// The full modal solution the kept modes come from.
     pub modes: Modes,
 }
@@ -573,6 +577,7 @@ pub fn export_state_space(
         zeta,
         two_zeta_omega: tzw,
         rigid,
+        output_weights: cphi,
         modes,
     })
 }

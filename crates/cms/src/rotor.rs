@@ -1704,40 +1704,22 @@ impl RotorModel {
                         w[i] = c[(o, 2 * i)];
                     }
                 }
-                Quantity::Velocity | Quantity::AngularVelocity => {
-                    for i in 0..nm {
-                        w[i] = c[(o, 2 * i + 1)];
+                Quantity::Velocity
+                | Quantity::AngularVelocity
+                | Quantity::Acceleration
+                | Quantity::AngularAcceleration => {
+                    // The export's own modal weights (an acceleration row of an undamped
+                    // rigid-body mode is zero and would not give them back).
+                    if plant.output_weights.nrows() != ss.n_outputs()
+                        || plant.output_weights.ncols() != nm
+                    {
+                        return Err(err(
+                            &ch.name,
+                            "the modal model's output weights do not match its plant: not the exported modal form".into(),
+                        ));
                     }
-                }
-                Quantity::Acceleration | Quantity::AngularAcceleration => {
                     for i in 0..nm {
-                        let (w2, tz) = (
-                            plant.omega_rad_s[i] * plant.omega_rad_s[i],
-                            plant.two_zeta_omega[i],
-                        );
-                        w[i] = if w2 > 0.0 {
-                            -c[(o, 2 * i)] / w2
-                        } else if tz != 0.0 {
-                            -c[(o, 2 * i + 1)] / tz
-                        } else {
-                            return Err(err(
-                                &ch.name,
-                                format!(
-                                    "mode {i} is an undamped rigid-body mode: the acceleration output's modal weight cannot be recovered; export the displacement instead"
-                                ),
-                            ));
-                        };
-                    }
-                    // The feedthrough must be Σ w_i b_i: otherwise the output is not modal.
-                    for j in 0..ss.n_inputs() {
-                        let dj: f64 = (0..nm).map(|i| w[i] * ss.b()[(2 * i + 1, j)]).sum();
-                        let scale = ss.d()[(o, j)].abs().max(dj.abs()).max(f64::MIN_POSITIVE);
-                        if (dj - ss.d()[(o, j)]).abs() > 1e-9 * scale {
-                            return Err(err(
-                                &ch.name,
-                                "its feedthrough does not match its modal weights: not the exported modal form".into(),
-                            ));
-                        }
+                        w[i] = plant.output_weights[(o, i)];
                     }
                 }
                 other => {
