@@ -252,11 +252,50 @@ pub fn closed_loop_poles(
     devices: &[(usize, &dyn Device)],
     omega_rad_s: f64,
 ) -> Result<(Vec<c64>, bool), LoopError> {
-    if layout.y_outputs.is_empty() {
-        return Ok((rotorvib_ss::poles(&model.plant)?, false));
+    let (cl, equivalent) = if layout.y_outputs.is_empty() {
+        (model.plant.clone(), false)
+    } else {
+        closed_loop_system(model, layout, devices, omega_rad_s)?
+    };
+    Ok((without_flight_poles(model, &cl)?, equivalent))
+}
+
+/// The poles of `cl` (whose first states are the plant's) without the flight poles of the
+/// model's flight-mechanics subsystems: those are classified by their eigenvectors'
+/// participation in the flight states ([`flight_poles`]) and reported apart.
+fn without_flight_poles(model: &Model, cl: &StateSpace) -> Result<Vec<c64>, LoopError> {
+    let all = rotorvib_ss::poles(cl)?;
+    if model.flight_states.is_empty() {
+        return Ok(all);
     }
-    let (cl, equivalent) = closed_loop_system(model, layout, devices, omega_rad_s)?;
-    Ok((rotorvib_ss::poles(&cl)?, equivalent))
+    let flight = flight_poles(model, cl)?;
+    let mut out = Vec::with_capacity(all.len());
+    let mut used = vec![false; flight.len()];
+    for p in all {
+        let tol = 1e-8 * p.norm().max(1.0);
+        if let Some(k) = (0..flight.len()).find(|&k| !used[k] && (flight[k] - p).norm() <= tol) {
+            used[k] = true;
+        } else {
+            out.push(p);
+        }
+    }
+    Ok(out)
+}
+
+/// The flight poles of `cl` (first states the plant's): poles whose right eigenvector lies mostly
+/// in the states of a flight-mechanics subsystem.
+///
+/// # Errors
+/// [`LoopError::Realization`] if the classification's eigensolver fails.
+pub fn flight_poles(model: &Model, cl: &StateSpace) -> Result<Vec<c64>, LoopError> {
+    let mut out = Vec::new();
+    for r in &model.flight_states {
+        let rep =
+            rotorvib_ss::classify_flight_poles(cl, r.clone(), model.rigid_body_threshold_rad_s)
+                .map_err(|e| LoopError::Realization(format!("flight-pole classification: {e}")))?;
+        out.extend(rep.flight.iter().map(|p| p.value));
+    }
+    Ok(out)
 }
 
 /// The closed loop of [`closed_loop_poles`] as a state-space system: inputs the plant's inputs

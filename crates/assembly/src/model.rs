@@ -221,6 +221,9 @@ pub struct Model {
     pub analyses: Vec<Analysis>,
     /// The diagonal parameter cost R of the objective (empty: R = 0).
     pub parameter_costs: Vec<ParameterCost>,
+    /// Plant states of flight-mechanics subsystems (interconnect plants): their poles are
+    /// flight poles, reported apart from the elastic and device poles and out of the verdict.
+    pub flight_states: Vec<std::ops::Range<usize>>,
 }
 
 impl Model {
@@ -303,7 +306,13 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         );
     }
     let rotor = validate_rotor(&spec, &mut d);
-    let built = build_plant(spec.plant.get_ref(), &spec.plant, &base, rotor, &mut d);
+    let built = build_plant(
+        spec.plant.get_ref(),
+        &spec.plant.span(),
+        &base,
+        rotor,
+        &mut d,
+    );
     let load_cases = validate_loads(&spec, &built.channels, rotor, &mut d);
     let sensors = validate_sensors(&spec, &built.channels, &built.axes, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
@@ -339,6 +348,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         device_sets,
         analyses,
         parameter_costs,
+        flight_states: built.flight_states,
     })
 }
 
@@ -909,11 +919,12 @@ struct BuiltPlant {
     axes: Vec<String>,
     rigid_rad_s: f64,
     structure: Option<StructureModel>,
+    flight_states: Vec<std::ops::Range<usize>>,
 }
 
 fn build_plant(
     p: &PlantSpec,
-    whole: &Spanned<PlantSpec>,
+    whole: &std::ops::Range<usize>,
     base: &Path,
     rotor: Option<Rotor>,
     d: &mut Diagnostics,
@@ -927,6 +938,7 @@ fn build_plant(
         axes: Vec::new(),
         rigid_rad_s: 2.0 * PI * 0.01,
         structure: None,
+        flight_states: Vec::new(),
     };
     match p.kind.get_ref().as_str() {
         "state-space" => {
@@ -941,11 +953,15 @@ fn build_plant(
             build_structure_plant(p, whole, base, rotor, d, &mut built);
             return built;
         }
+        "interconnect" => {
+            build_interconnect_plant(p, whole, base, rotor, d, &mut built);
+            return built;
+        }
         other => {
             d.at(
                 &p.kind.span(),
                 format!(
-                    "plant.kind '{other}' is not known (supported: \"state-space\", \"structure\")"
+                    "plant.kind '{other}' is not known (supported: \"state-space\", \"structure\", \"interconnect\")"
                 ),
             );
             return built;
@@ -956,7 +972,7 @@ fn build_plant(
             Some(s) => read_matrix(base, s, key, d),
             None => {
                 d.at(
-                    &whole.span(),
+                    whole,
                     format!("plant.{key} is missing: a state-space plant needs a, b and c"),
                 );
                 None
@@ -1021,7 +1037,7 @@ fn build_plant(
         }
         (None, None) => {
             d.at(
-                &whole.span(),
+                whole,
                 "plant inputs are missing: give inputs = [{ name, quantity }, …] or inputs_file",
             );
             Vec::new()
@@ -1039,7 +1055,7 @@ fn build_plant(
         }
         (None, None) => {
             d.at(
-                &whole.span(),
+                whole,
                 "plant outputs are missing: give outputs = [{ name, quantity }, …] or outputs_file",
             );
             Vec::new()
@@ -1061,7 +1077,7 @@ fn build_plant(
     let dm = dm.unwrap_or_else(|| Mat::zeros(c.nrows(), b.ncols()));
     if inputs.len() != b.ncols() {
         d.at(
-            &whole.span(),
+            whole,
             format!(
                 "the plant has {} inputs (columns of B) but {} input channels are named",
                 b.ncols(),
@@ -1072,7 +1088,7 @@ fn build_plant(
     }
     if outputs.len() != c.nrows() {
         d.at(
-            &whole.span(),
+            whole,
             format!(
                 "the plant has {} outputs (rows of C) but {} output channels are named",
                 c.nrows(),
@@ -1106,9 +1122,9 @@ fn build_plant(
             let span = match &e {
                 rotorvib_ss::SsError::Dimension { name, .. }
                 | rotorvib_ss::SsError::NonFinite { name, .. } => {
-                    key_of(name).map(|s| s.span()).unwrap_or(whole.span())
+                    key_of(name).map(|s| s.span()).unwrap_or(whole.clone())
                 }
-                _ => whole.span(),
+                _ => whole.clone(),
             };
             d.at(&span, format!("the plant matrices do not fit: {e}"));
             built
@@ -1121,7 +1137,7 @@ fn build_plant(
 /// structure file's own `file:line:col`, anchored at the scenario's `structure` key.
 fn build_structure_plant(
     p: &PlantSpec,
-    whole: &Spanned<PlantSpec>,
+    whole: &std::ops::Range<usize>,
     base: &Path,
     rotor: Option<Rotor>,
     d: &mut Diagnostics,
@@ -1160,7 +1176,7 @@ fn build_structure_plant(
         .map(|v| positive_finite(d, v, "plant.rigid_body_threshold_hz"));
     let Some(rel) = &p.structure else {
         d.at(
-            &whole.span(),
+            whole,
             "plant.structure is missing: a structure plant needs structure = \"file.toml\"",
         );
         return;
@@ -1269,6 +1285,354 @@ fn build_structure_plant(
         Err(e) => report_structure_error(&e, &rel.span(), d),
     }
     built.structure = Some(model);
+}
+
+/// `kind = "interconnect"`: subsystems (plants of their own, servo actuators, flight-mechanics
+/// blocks) joined by named signals (`rotorvib_ss::interconnect`).
+fn build_interconnect_plant(
+    p: &PlantSpec,
+    whole: &std::ops::Range<usize>,
+    base: &Path,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+    built: &mut BuiltPlant,
+) {
+    use rotorvib_ss::{
+        ActuatorBandwidth, AlgebraicLoopPolicy, Connection, ImplicitConnections, InterconnectSpec,
+        ServoActuator, Subsystem,
+    };
+    let Some(subs) = &p.subsystems else {
+        d.at(
+            whole,
+            "plant.subsystems is missing: an interconnect plant needs [[plant.subsystems]]",
+        );
+        return;
+    };
+    let mut systems = Vec::new();
+    let mut axes: std::collections::HashMap<String, String> = std::collections::HashMap::new();
+    let mut ok = true;
+    let mut rigid = None;
+    let mut flight_names = Vec::new();
+    for sub in subs {
+        let s = sub.get_ref();
+        let name = s.name.get_ref().clone();
+        let given = [s.plant.is_some(), s.servo.is_some(), s.flight.is_some()]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+        if given != 1 {
+            d.at(
+                &s.name.span(),
+                format!(
+                    "subsystem '{name}': give exactly one of plant, servo or flight, got {given}"
+                ),
+            );
+            ok = false;
+            continue;
+        }
+        let system = if let Some(sp) = &s.plant {
+            let inner = sp.get_ref();
+            if inner.kind.get_ref() == "interconnect" {
+                d.at(
+                    &inner.kind.span(),
+                    format!("subsystem '{name}': an interconnect plant cannot be nested"),
+                );
+                ok = false;
+                continue;
+            }
+            let b = build_plant(inner, &sp.span(), base, rotor, d);
+            rigid = Some(rigid.map_or(b.rigid_rad_s, |r: f64| r.max(b.rigid_rad_s)));
+            if let Some(ss) = &b.plant {
+                for (c, a) in ss.outputs().iter().zip(&b.axes) {
+                    axes.insert(c.name.clone(), a.clone());
+                }
+            }
+            b.plant
+        } else if let Some(sv) = &s.servo {
+            let v = sv.get_ref();
+            let q = match &v.output_quantity {
+                None => Some(Quantity::Signal),
+                Some(q) => {
+                    let r = Quantity::parse(q.get_ref());
+                    if r.is_none() {
+                        d.at(
+                            &q.span(),
+                            format!(
+                                "subsystem '{name}': output_quantity '{}' is not a quantity",
+                                q.get_ref()
+                            ),
+                        );
+                    }
+                    r
+                }
+            };
+            let bw = positive_finite(
+                d,
+                &v.bandwidth_hz,
+                &format!("subsystem '{name}': bandwidth_hz"),
+            );
+            let zeta = *v.damping_ratio.get_ref();
+            if !(zeta.is_finite() && zeta > 0.0) {
+                d.at(
+                    &v.damping_ratio.span(),
+                    format!("subsystem '{name}': damping_ratio must be positive, got {zeta}"),
+                );
+            }
+            match (q, bw) {
+                (Some(q), Some(bw)) if zeta.is_finite() && zeta > 0.0 => {
+                    match rotorvib_ss::servo_actuator(&ServoActuator {
+                        command: Channel::new(v.command.get_ref().clone(), Quantity::Signal),
+                        output: Channel::new(v.output.get_ref().clone(), q),
+                        bandwidth: ActuatorBandwidth::Hz(bw),
+                        damping_ratio: zeta,
+                        gain: v.gain.as_ref().map_or(1.0, |g| *g.get_ref()),
+                    }) {
+                        Ok(ss) => Some(ss),
+                        Err(e) => {
+                            d.at(&sv.span(), format!("subsystem '{name}': {e}"));
+                            None
+                        }
+                    }
+                }
+                _ => None,
+            }
+        } else {
+            let f = s.flight.as_ref().expect("given");
+            flight_names.push(name.clone());
+            flight_block_of(&name, f, d)
+        };
+        match system {
+            Some(ss) => systems.push(Subsystem::new(name, ss)),
+            None => ok = false,
+        }
+    }
+    let implicit = match p
+        .implicit
+        .as_ref()
+        .map(|v| (v.get_ref().as_str(), v.span()))
+    {
+        None | Some(("by-name", _)) => ImplicitConnections::ByName,
+        Some(("explicit", _)) => ImplicitConnections::ExplicitOnly,
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("plant.implicit '{other}' is not by-name or explicit"),
+            );
+            ImplicitConnections::ByName
+        }
+    };
+    let algebraic_loops = match p
+        .algebraic_loops
+        .as_ref()
+        .map(|v| (v.get_ref().as_str(), v.span()))
+    {
+        None | Some(("reject", _)) => AlgebraicLoopPolicy::Reject,
+        Some(("solve", _)) => AlgebraicLoopPolicy::SolveWellPosed,
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("plant.algebraic_loops '{other}' is not reject or solve"),
+            );
+            AlgebraicLoopPolicy::Reject
+        }
+    };
+    let connections: Vec<Connection> = p
+        .connections
+        .iter()
+        .flatten()
+        .map(|c| {
+            let c = c.get_ref();
+            Connection::with_gain(
+                c.from.get_ref().clone(),
+                c.to.get_ref().clone(),
+                c.gain.as_ref().map_or(1.0, |g| *g.get_ref()),
+            )
+        })
+        .collect();
+    if !ok {
+        return;
+    }
+    let spec = InterconnectSpec {
+        subsystems: systems,
+        connections,
+        sums: p.sums.clone().unwrap_or_default(),
+        implicit,
+        algebraic_loops,
+        inputs: p.external_inputs.clone(),
+        outputs: p.external_outputs.clone(),
+    };
+    match rotorvib_ss::interconnect(&spec) {
+        Ok(ic) => {
+            built.flight_states = flight_names
+                .iter()
+                .filter_map(|n| ic.states_of(n))
+                .collect();
+            let ss = ic.plant;
+            built.axes = ss
+                .outputs()
+                .iter()
+                .map(|c| {
+                    axes.get(&c.name)
+                        .cloned()
+                        .unwrap_or_else(|| default_axis(&c.name))
+                })
+                .collect();
+            built.channels = PlantChannels {
+                inputs: ss.inputs().to_vec(),
+                outputs: ss.outputs().to_vec(),
+            };
+            if let Some(r) = rigid {
+                built.rigid_rad_s = r;
+            }
+            if let Some(v) = &p.rigid_body_threshold_hz
+                && let Some(hz) = positive_finite(d, v, "plant.rigid_body_threshold_hz")
+            {
+                built.rigid_rad_s = 2.0 * PI * hz;
+            }
+            built.plant = Some(ss);
+        }
+        Err(e) => d.at(whole, format!("plant (interconnect): {e}")),
+    }
+}
+
+/// A flight-mechanics subsystem from its derivative tables.
+fn flight_block_of(
+    name: &str,
+    f: &Spanned<crate::schema::FlightSpec>,
+    d: &mut Diagnostics,
+) -> Option<StateSpace> {
+    use rotorvib_ss::blocks::{ControlDerivatives, FlightModel, Lateral, Longitudinal, Trim};
+    let v = f.get_ref();
+    let mut ok = true;
+    let mut take = |t: &Spanned<toml::Table>, keys: &[&str], d: &mut Diagnostics| -> Vec<f64> {
+        for k in t.get_ref().keys() {
+            if !keys.contains(&k.as_str()) {
+                d.at(
+                    &t.span(),
+                    format!(
+                        "subsystem '{name}': unknown derivative '{k}' (one of {})",
+                        keys.join(", ")
+                    ),
+                );
+                ok = false;
+            }
+        }
+        keys.iter()
+            .map(|k| match t.get_ref().get(*k) {
+                Some(toml::Value::Float(x)) => *x,
+                Some(toml::Value::Integer(i)) => *i as f64,
+                Some(_) => {
+                    d.at(
+                        &t.span(),
+                        format!("subsystem '{name}': derivative '{k}' must be a number"),
+                    );
+                    ok = false;
+                    0.0
+                }
+                None => {
+                    d.at(
+                        &t.span(),
+                        format!("subsystem '{name}': derivative '{k}' is missing"),
+                    );
+                    ok = false;
+                    0.0
+                }
+            })
+            .collect()
+    };
+    let lon = take(
+        &v.longitudinal,
+        &[
+            "x_u", "x_w", "x_q", "z_u", "z_w", "z_q", "m_u", "m_w", "m_q",
+        ],
+        d,
+    );
+    let lat = v.lateral.as_ref().map(|t| {
+        take(
+            t,
+            &[
+                "y_v", "y_p", "y_r", "l_v", "l_p", "l_r", "n_v", "n_p", "n_r",
+            ],
+            d,
+        )
+    });
+    let mut controls = Vec::new();
+    for c in &v.controls {
+        let t = c.get_ref();
+        let Some(toml::Value::String(ch)) = t.get("channel") else {
+            d.at(
+                &c.span(),
+                format!("subsystem '{name}': a control needs channel = \"name\""),
+            );
+            ok = false;
+            continue;
+        };
+        let num = |k: &str| match t.get(k) {
+            Some(toml::Value::Float(x)) => *x,
+            Some(toml::Value::Integer(i)) => *i as f64,
+            _ => 0.0,
+        };
+        for k in t.keys() {
+            if !["channel", "x", "y", "z", "l", "m", "n"].contains(&k.as_str()) {
+                d.at(
+                    &c.span(),
+                    format!("subsystem '{name}': control '{ch}': unknown key '{k}'"),
+                );
+                ok = false;
+            }
+        }
+        controls.push(ControlDerivatives {
+            channel: Channel::new(ch.clone(), Quantity::Signal),
+            x: num("x"),
+            y: num("y"),
+            z: num("z"),
+            l: num("l"),
+            m: num("m"),
+            n: num("n"),
+        });
+    }
+    if !ok {
+        return None;
+    }
+    let model = FlightModel {
+        name: name.to_string(),
+        trim: Trim {
+            u0_m_s: *v.u0_m_s.get_ref(),
+            w0_m_s: v.w0_m_s.as_ref().map_or(0.0, |x| *x.get_ref()),
+            theta0_rad: v.theta0_rad.as_ref().map_or(0.0, |x| *x.get_ref()),
+            gravity_m_s2: v.gravity_m_s2.as_ref().map_or(9.80665, |x| *x.get_ref()),
+        },
+        longitudinal: Longitudinal {
+            x_u: lon[0],
+            x_w: lon[1],
+            x_q: lon[2],
+            z_u: lon[3],
+            z_w: lon[4],
+            z_q: lon[5],
+            m_u: lon[6],
+            m_w: lon[7],
+            m_q: lon[8],
+        },
+        lateral: lat.map(|l| Lateral {
+            y_v: l[0],
+            y_p: l[1],
+            y_r: l[2],
+            l_v: l[3],
+            l_p: l[4],
+            l_r: l[5],
+            n_v: l[6],
+            n_p: l[7],
+            n_r: l[8],
+        }),
+        controls,
+    };
+    match rotorvib_ss::flight_block(&model) {
+        Ok(ss) => Some(ss),
+        Err(e) => {
+            d.at(&f.span(), format!("subsystem '{name}': {e}"));
+            None
+        }
+    }
 }
 
 /// The rotor of `[plant.rotor]` with N_b and Ω from `[rotor]`, and its hub outputs.

@@ -283,6 +283,10 @@ pub struct StabilityDetail {
     pub rigid_body_poles: usize,
     /// The rigid-body threshold, Hz.
     pub rigid_body_threshold_hz: f64,
+    /// Flight-mechanics poles `[re, im]`, rad/s (interconnect plants with a flight block):
+    /// reported apart, out of the verdict.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub flight_poles: Vec<[f64; 2]>,
 }
 
 /// A finished run: the summary and one table per analysis (file name, table).
@@ -462,7 +466,7 @@ pub fn run_with_progress(
                 table
             }
             AnalysisKind::Stability => {
-                let (s, table) = stability_table(model, &frf);
+                let (s, table) = stability_table(model, a, &frf)?;
                 summary.stability = Some(s);
                 table
             }
@@ -1629,8 +1633,19 @@ fn sweep(
     ))
 }
 
-fn stability_table(model: &Model, frf: &FrequencyResponse) -> (StabilityDetail, CsvTable) {
-    let poles: Vec<c64> = frf.poles().iter().map(|p| p.value).collect();
+fn stability_table(
+    model: &Model,
+    a: &Analysis,
+    frf: &FrequencyResponse,
+) -> Result<(StabilityDetail, CsvTable), RunError> {
+    let all: Vec<c64> = frf.poles().iter().map(|p| p.value).collect();
+    let flight = crate::loops::flight_poles(model, &model.plant).map_err(|e| loop_err(a, e))?;
+    let is_flight = |p: &c64| {
+        flight
+            .iter()
+            .any(|f| (f - p).norm() <= 1e-8 * p.norm().max(1.0))
+    };
+    let poles: Vec<c64> = all.iter().copied().filter(|p| !is_flight(p)).collect();
     let v = stability(&poles, model.rigid_body_threshold_rad_s);
     let mut table = CsvTable::new([
         "re_rad_s",
@@ -1639,22 +1654,26 @@ fn stability_table(model: &Model, frf: &FrequencyResponse) -> (StabilityDetail, 
         "damping_ratio",
         "class",
     ]);
-    for p in rotorvib_ss::damp(&poles, model.rigid_body_threshold_rad_s) {
+    for p in rotorvib_ss::damp(&all, model.rigid_body_threshold_rad_s) {
         table.rows.push(vec![
             CsvCell::Real(p.value.re),
             CsvCell::Real(p.value.im),
             CsvCell::Real(p.natural_freq_hz),
             CsvCell::Real(p.damping_ratio),
             CsvCell::Text(
-                match p.class {
-                    rotorvib_ss::PoleClass::RigidBody => "rigid-body",
-                    rotorvib_ss::PoleClass::Elastic => "elastic",
+                if is_flight(&p.value) {
+                    "flight"
+                } else {
+                    match p.class {
+                        rotorvib_ss::PoleClass::RigidBody => "rigid-body",
+                        rotorvib_ss::PoleClass::Elastic => "elastic",
+                    }
                 }
                 .into(),
             ),
         ]);
     }
-    (
+    Ok((
         StabilityDetail {
             stable: v.stable,
             min_damping_ratio: v.min_damping_ratio,
@@ -1666,7 +1685,8 @@ fn stability_table(model: &Model, frf: &FrequencyResponse) -> (StabilityDetail, 
                 .collect(),
             rigid_body_poles: v.rigid_body.len(),
             rigid_body_threshold_hz: model.rigid_body_threshold_rad_s / (2.0 * PI),
+            flight_poles: flight.iter().map(|p| [p.re, p.im]).collect(),
         },
         table,
-    )
+    ))
 }

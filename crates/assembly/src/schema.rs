@@ -193,6 +193,89 @@ pub struct PlantSpec {
     pub rigid_body_threshold_hz: Option<Spanned<f64>>,
     /// Structure plant: the rotor's blades in multiblade coordinates, coupled to the hub.
     pub rotor: Option<Spanned<RotorPlantSpec>>,
+    /// Interconnect plant: the subsystems.
+    pub subsystems: Option<Vec<Spanned<SubsystemSpec>>>,
+    /// Interconnect plant: explicit connections `{ from = "sub.out", to = "sub.in", gain? }`.
+    pub connections: Option<Vec<Spanned<ConnectionSpec>>>,
+    /// Interconnect plant: inputs that add several drivers.
+    pub sums: Option<Vec<String>>,
+    /// Interconnect plant: `by-name` (default: an input is driven by the output of the same
+    /// name) or `explicit` (connections only).
+    pub implicit: Option<Spanned<String>>,
+    /// Interconnect plant: `reject` (default: an algebraic loop is an error) or `solve`
+    /// (well-posed loops are solved).
+    pub algebraic_loops: Option<Spanned<String>>,
+    /// Interconnect plant: the plant's inputs, in order (default: every undriven input).
+    pub external_inputs: Option<Vec<String>>,
+    /// Interconnect plant: the plant's outputs, in order (default: every output that drives
+    /// nothing).
+    pub external_outputs: Option<Vec<String>>,
+}
+
+/// `[[plant.subsystems]]`: one block of an interconnect plant. Exactly one of `plant`, `servo`,
+/// `flight`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubsystemSpec {
+    /// Unique name (no dots); its channels are `name.channel` or the bare channel name.
+    pub name: Spanned<String>,
+    /// A plant of its own (state-space from files or a structure), as `[plant]`.
+    pub plant: Option<Spanned<Box<PlantSpec>>>,
+    /// A second-order servo actuator.
+    pub servo: Option<Spanned<ServoSpec>>,
+    /// A rigid-body flight-mechanics block from stability and control derivatives.
+    pub flight: Option<Spanned<FlightSpec>>,
+}
+
+/// `servo`: G(s) = g ω_a² / (s² + 2ζ_a ω_a s + ω_a²) from `command` (a signal) to `output`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSpec {
+    /// Command input channel name (quantity signal).
+    pub command: Spanned<String>,
+    /// Output channel name.
+    pub output: Spanned<String>,
+    /// Output quantity (force, displacement, …; default signal).
+    pub output_quantity: Option<Spanned<String>>,
+    /// Bandwidth (natural frequency) f_a, Hz.
+    pub bandwidth_hz: Spanned<f64>,
+    /// Damping ratio ζ_a.
+    pub damping_ratio: Spanned<f64>,
+    /// Static gain (output per command; default 1).
+    pub gain: Option<Spanned<f64>>,
+}
+
+/// `flight`: a 6-DOF rigid body (Padfield's convention, mass-normalised derivatives).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightSpec {
+    /// Trim forward speed U₀, m/s.
+    pub u0_m_s: Spanned<f64>,
+    /// Trim vertical speed W₀, m/s (default 0).
+    pub w0_m_s: Option<Spanned<f64>>,
+    /// Trim pitch attitude Θ₀, rad (default 0).
+    pub theta0_rad: Option<Spanned<f64>>,
+    /// Gravity, m/s² (default 9.80665).
+    pub gravity_m_s2: Option<Spanned<f64>>,
+    /// `{ x_u, x_w, x_q, z_u, z_w, z_q, m_u, m_w, m_q }` (SI, per unit mass or inertia).
+    pub longitudinal: Spanned<toml::Table>,
+    /// `{ y_v, y_p, y_r, l_v, l_p, l_r, n_v, n_p, n_r }` (optional: longitudinal only without).
+    pub lateral: Option<Spanned<toml::Table>>,
+    /// Control derivatives `[{ channel, x?, y?, z?, l?, m?, n? }, …]` (per unit control).
+    #[serde(default)]
+    pub controls: Vec<Spanned<toml::Table>>,
+}
+
+/// `[[plant.connections]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConnectionSpec {
+    /// The driving output, `sub.out` or a bare name.
+    pub from: Spanned<String>,
+    /// The driven input(s), `sub.in` or a bare name (every input of that name).
+    pub to: Spanned<String>,
+    /// Gain (default 1).
+    pub gain: Option<Spanned<f64>>,
 }
 
 /// `[plant.rotor]`: the first flap and lag mode of each blade, in multiblade coordinates, coupled
