@@ -127,6 +127,11 @@ pub enum AnalysisKind {
         /// Fixed-interface mode counts of the reductions tabulated after the full model.
         cb_modes: Vec<usize>,
     },
+    /// J and PI at each load case's frequency over parameter values of a family plant.
+    Parameter {
+        /// The parameter values.
+        values: Vec<f64>,
+    },
 }
 
 /// A tuning study.
@@ -153,6 +158,7 @@ impl AnalysisKind {
             AnalysisKind::Tune(_) => "tune",
             AnalysisKind::Rpm { .. } => "rpm",
             AnalysisKind::Modes { .. } => "modes",
+            AnalysisKind::Parameter { .. } => "parameter",
         }
     }
 }
@@ -221,6 +227,13 @@ pub struct Model {
     pub analyses: Vec<Analysis>,
     /// The diagonal parameter cost R of the objective (empty: R = 0).
     pub parameter_costs: Vec<ParameterCost>,
+    /// A family plant over a parameter grid (`kind = "family"`); `plant` is its member at the
+    /// family's value.
+    pub family: Option<crate::family::PlantFamily>,
+    /// The family's interpolation.
+    pub family_eval: crate::family::EvalOptions,
+    /// Warnings of the family's checks, reported by every run.
+    pub warnings: Vec<String>,
     /// Plant states of flight-mechanics subsystems (interconnect plants): their poles are
     /// flight poles, reported apart from the elastic and device poles and out of the verdict.
     pub flight_states: Vec<std::ops::Range<usize>>,
@@ -236,7 +249,11 @@ impl Model {
 }
 
 /// The analysis kinds a scenario may name, with their keys (for `rotorvib list`).
-pub const ANALYSIS_KINDS: [(&str, &str); 7] = [
+pub const ANALYSIS_KINDS: [(&str, &str); 8] = [
+    (
+        "parameter",
+        "family plants: J, J0 and PI at each load case's frequency over parameter values, nominal and every device set; keys: values (default the grid), load_cases, device_sets",
+    ),
     (
         "tune",
         "tune device parameters on J at the load frequency; keys: device_set, tune = [{ device, parameter, lower, upper, start, scale }], load_cases, starts",
@@ -349,6 +366,9 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         analyses,
         parameter_costs,
         flight_states: built.flight_states,
+        family: built.family,
+        family_eval: built.family_eval,
+        warnings: built.warnings,
     })
 }
 
@@ -920,6 +940,9 @@ struct BuiltPlant {
     rigid_rad_s: f64,
     structure: Option<StructureModel>,
     flight_states: Vec<std::ops::Range<usize>>,
+    family: Option<crate::family::PlantFamily>,
+    family_eval: crate::family::EvalOptions,
+    warnings: Vec<String>,
 }
 
 fn build_plant(
@@ -939,6 +962,12 @@ fn build_plant(
         rigid_rad_s: 2.0 * PI * 0.01,
         structure: None,
         flight_states: Vec::new(),
+        family: None,
+        family_eval: crate::family::EvalOptions {
+            method: crate::family::Interpolation::Cubic,
+            outside: crate::family::OutsideGrid::Clamp,
+        },
+        warnings: Vec::new(),
     };
     match p.kind.get_ref().as_str() {
         "state-space" => {
@@ -957,11 +986,15 @@ fn build_plant(
             build_interconnect_plant(p, whole, base, rotor, d, &mut built);
             return built;
         }
+        "family" => {
+            build_family_plant(p, whole, base, rotor, d, &mut built);
+            return built;
+        }
         other => {
             d.at(
                 &p.kind.span(),
                 format!(
-                    "plant.kind '{other}' is not known (supported: \"state-space\", \"structure\", \"interconnect\")"
+                    "plant.kind '{other}' is not known (supported: \"state-space\", \"structure\", \"interconnect\", \"family\")"
                 ),
             );
             return built;
@@ -1493,6 +1526,113 @@ fn build_interconnect_plant(
         }
         Err(e) => d.at(whole, format!("plant (interconnect): {e}")),
     }
+}
+
+/// `kind = "family"`: one plant per grid value of a parameter (`rotorvib_assembly::family`).
+fn build_family_plant(
+    p: &PlantSpec,
+    whole: &std::ops::Range<usize>,
+    base: &Path,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+    built: &mut BuiltPlant,
+) {
+    use crate::family::{FamilyOptions, Interpolation, PlantFamily};
+    let (Some(param), Some(grid), Some(points)) = (&p.parameter, &p.grid, &p.points) else {
+        d.at(
+            whole,
+            "a family plant needs parameter = \"name\", grid = [values] and one [[plant.points]] per grid value",
+        );
+        return;
+    };
+    let g = grid.get_ref().clone();
+    if g.len() != points.len() {
+        d.at(
+            &grid.span(),
+            format!(
+                "plant.grid has {} values but {} [[plant.points]] are given",
+                g.len(),
+                points.len()
+            ),
+        );
+        return;
+    }
+    built.family_eval.method = match p
+        .interpolation
+        .as_ref()
+        .map(|v| (v.get_ref().as_str(), v.span()))
+    {
+        None | Some(("cubic", _)) => Interpolation::Cubic,
+        Some(("linear", _)) => Interpolation::Linear,
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("plant.interpolation '{other}' is not linear or cubic"),
+            );
+            Interpolation::Cubic
+        }
+    };
+    let mut plants = Vec::new();
+    let mut first: Option<BuiltPlant> = None;
+    for pt in points {
+        let inner = pt.get_ref();
+        if matches!(inner.kind.get_ref().as_str(), "family") {
+            d.at(&inner.kind.span(), "a family's point cannot be a family");
+            return;
+        }
+        let b = build_plant(inner, &pt.span(), base, rotor, d);
+        match &b.plant {
+            Some(ss) => plants.push(ss.clone()),
+            None => return,
+        }
+        if first.is_none() {
+            first = Some(b);
+        }
+    }
+    let first = first.expect("at least one point");
+    let mut frf = rotorvib_ss::FrfOptions::auto();
+    frf.rigid_body_threshold_rad_s = first.rigid_rad_s;
+    let opts = FamilyOptions {
+        frf,
+        light_damping_max: 0.2,
+        min_basis_cosine: 0.9,
+    };
+    let family = match PlantFamily::new(param.get_ref(), g.clone(), plants, &opts) {
+        Ok(f) => f,
+        Err(e) => {
+            d.at(whole, format!("plant (family): {e}"));
+            return;
+        }
+    };
+    let value = p.value.as_ref().map_or(g[0], |v| *v.get_ref());
+    let at = g.iter().position(|x| *x == value);
+    let plant = match at {
+        Some(k) => family.plants()[k].clone(),
+        None => match family.state_space(value, &built.family_eval) {
+            Ok(i) => {
+                built
+                    .warnings
+                    .extend(i.warnings.iter().map(|w| w.to_string()));
+                i.value
+            }
+            Err(e) => {
+                let span = p.value.as_ref().map_or(whole.clone(), |v| v.span());
+                d.at(
+                    &span,
+                    format!("plant.value {value}: {e} (choose a grid value, or plants with a consistent state basis)"),
+                );
+                return;
+            }
+        },
+    };
+    built
+        .warnings
+        .extend(family.mode_warnings().iter().map(|w| w.to_string()));
+    built.channels = first.channels;
+    built.axes = first.axes;
+    built.rigid_rad_s = first.rigid_rad_s;
+    built.plant = Some(plant);
+    built.family = Some(family);
 }
 
 /// A flight-mechanics subsystem from its derivative tables.
@@ -2123,6 +2263,37 @@ fn validate_analyses(
                 Some(AnalysisKind::Harmonic)
             }
             "stability" => Some(AnalysisKind::Stability),
+            "parameter" => {
+                let plant = spec.plant.get_ref();
+                if plant.kind.get_ref() != "family" {
+                    d.at(
+                        &a.kind.span(),
+                        format!("analysis '{name}': a parameter analysis needs a family plant (plant.kind = \"family\")"),
+                    );
+                    None
+                } else if spec.load_cases.is_empty() {
+                    d.at(
+                        &a.kind.span(),
+                        format!("analysis '{name}': a parameter analysis needs [[load_cases]]"),
+                    );
+                    None
+                } else {
+                    let values = match (&a.values, &plant.grid) {
+                        (Some(v), _) => v.get_ref().clone(),
+                        (None, Some(g)) => g.get_ref().clone(),
+                        (None, None) => Vec::new(),
+                    };
+                    if let Some(v) = &a.values
+                        && (v.get_ref().is_empty() || v.get_ref().iter().any(|x| !x.is_finite()))
+                    {
+                        d.at(
+                            &v.span(),
+                            format!("analysis '{name}': values must be a non-empty list of finite numbers"),
+                        );
+                    }
+                    Some(AnalysisKind::Parameter { values })
+                }
+            }
             "modes" => validate_modes(spec, a, name, structure, d),
             "rpm" => {
                 let halfwidth = band_fraction(a, name, d);

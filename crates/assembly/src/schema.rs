@@ -210,6 +210,17 @@ pub struct PlantSpec {
     /// Interconnect plant: the plant's outputs, in order (default: every output that drives
     /// nothing).
     pub external_outputs: Option<Vec<String>>,
+    /// Family plant: the parameter's name, unit in the name (`forward_speed_m_s`).
+    pub parameter: Option<Spanned<String>>,
+    /// Family plant: the grid values, strictly increasing.
+    pub grid: Option<Spanned<Vec<f64>>>,
+    /// Family plant: the value every analysis but `parameter` runs at (default: the first grid
+    /// value).
+    pub value: Option<Spanned<f64>>,
+    /// Family plant: `linear` or `cubic` (default) interpolation between grid points.
+    pub interpolation: Option<Spanned<String>>,
+    /// Family plant: one plant per grid value, in grid order (any other plant kind).
+    pub points: Option<Vec<Spanned<Box<PlantSpec>>>>,
 }
 
 /// `[[plant.subsystems]]`: one block of an interconnect plant. Exactly one of `plant`, `servo`,
@@ -402,6 +413,8 @@ pub struct AnalysisSpec {
     /// Modes (structure plants): the Craig–Bampton mode counts tabulated after the full model
     /// (default none).
     pub cb_modes: Option<Spanned<Vec<i64>>>,
+    /// Parameter (family plants): the parameter values (default: the grid).
+    pub values: Option<Spanned<Vec<f64>>>,
 }
 
 /// One tuning variable: a device parameter with bounds.
