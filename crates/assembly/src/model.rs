@@ -143,6 +143,8 @@ pub struct TuneSpec {
     pub variables: Vec<(usize, String, f64, f64, Option<f64>, bool)>,
     /// Robust over rotor speed: (half-width as a fraction of Ω₀, samples, worst case or mean).
     pub robust: Option<(f64, usize, bool)>,
+    /// Robust over a family plant's parameter: (values, worst case or mean).
+    pub over_parameter: Option<(Vec<f64>, bool)>,
     /// Multi-start points.
     pub starts: usize,
 }
@@ -154,7 +156,9 @@ impl AnalysisKind {
             AnalysisKind::Harmonic => "harmonic",
             AnalysisKind::Sweep { .. } => "sweep",
             AnalysisKind::Stability => "stability",
-            AnalysisKind::Tune(t) if t.robust.is_some() => "robust-tune",
+            AnalysisKind::Tune(t) if t.robust.is_some() || t.over_parameter.is_some() => {
+                "robust-tune"
+            }
             AnalysisKind::Tune(_) => "tune",
             AnalysisKind::Rpm { .. } => "rpm",
             AnalysisKind::Modes { .. } => "modes",
@@ -260,7 +264,7 @@ pub const ANALYSIS_KINDS: [(&str, &str); 8] = [
     ),
     (
         "robust-tune",
-        "tune on the worst case (or mean) of J over Ω₀(1 ± δ); keys: as tune, plus speed_band_percent (5), samples (11), statistic (worst|mean)",
+        "tune on the worst case (or mean) of J over Ω₀(1 ± δ); keys: as tune, plus speed_band_percent (5), samples (11), statistic (worst|mean); or over = \"parameter\" with values (a family plant's parameter)",
     ),
     (
         "rpm",
@@ -2681,7 +2685,50 @@ fn validate_tune(
         }
         variables.push((di, v.parameter.get_ref().clone(), lo, hi, start, log));
     }
-    let robust_spec = if robust {
+    let over_parameter = match a.over.as_ref().map(|o| (o.get_ref().as_str(), o.span())) {
+        None | Some(("rotor-speed", _)) => false,
+        Some(("parameter", span)) => {
+            if !robust {
+                d.at(
+                    &span,
+                    format!("analysis '{name}': over belongs to a robust-tune"),
+                );
+            }
+            if spec.plant.get_ref().kind.get_ref() != "family" {
+                d.at(&span, format!("analysis '{name}': over = \"parameter\" needs a family plant (plant.kind = \"family\")"));
+            }
+            true
+        }
+        Some((other, span)) => {
+            d.at(
+                &span,
+                format!("analysis '{name}': over '{other}' is not rotor-speed or parameter"),
+            );
+            false
+        }
+    };
+    let worst_stat = match a.statistic.as_ref().map(|s| s.get_ref().as_str()) {
+        None | Some("worst") => true,
+        Some("mean") => false,
+        Some(_) => true,
+    };
+    let over_parameter = if over_parameter && robust {
+        let values = match (&a.values, &spec.plant.get_ref().grid) {
+            (Some(v), _) => v.get_ref().clone(),
+            (None, Some(g)) => g.get_ref().clone(),
+            (None, None) => Vec::new(),
+        };
+        if values.len() < 2
+            || values.windows(2).any(|w| !(w[0] < w[1]))
+            || values.iter().any(|v| !v.is_finite())
+        {
+            d.at(&a.kind.span(), format!("analysis '{name}': the parameter values of a robust tune must be at least two finite, strictly increasing numbers"));
+        }
+        Some((values, worst_stat))
+    } else {
+        None
+    };
+    let robust_spec = if robust && over_parameter.is_none() {
         let h = band_fraction(a, name, d)?;
         let n = sample_count(a, name, d)?;
         let worst = match a.statistic.as_ref().map(|s| s.get_ref().as_str()) {
@@ -2717,6 +2764,7 @@ fn validate_tune(
         set: set?,
         variables,
         robust: robust_spec,
+        over_parameter,
         starts,
     }))
 }

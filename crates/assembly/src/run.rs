@@ -1257,25 +1257,96 @@ fn tune(
         u_inputs: layout.u_inputs.clone(),
     };
     let omega0 = model.load_cases[a.load_cases[0]].omega_rad_s;
-    let objective = match t.robust {
-        None => TuningObjective::SingleFrequency {
+    let objective = match (&t.over_parameter, t.robust) {
+        (Some((values, worst)), _) => TuningObjective::Parameter {
+            values: values.clone(),
             omega_rad_s: omega0,
-        },
-        Some((h, n, worst)) => TuningObjective::RotorSpeed(RotorSpeedBand {
-            nominal_rad_s: model.rotor.omega_rad_s,
-            relative_halfwidth: h,
-            harmonic: omega0 / model.rotor.omega_rad_s,
-            samples: n,
-            statistic: if worst {
+            statistic: if *worst {
                 rotorvib_objective::BandStatistic::WorstCase
             } else {
                 rotorvib_objective::BandStatistic::Mean
             },
-        }),
+        },
+        (None, robust) => match robust {
+            None => TuningObjective::SingleFrequency {
+                omega_rad_s: omega0,
+            },
+            Some((h, n, worst)) => TuningObjective::RotorSpeed(RotorSpeedBand {
+                nominal_rad_s: model.rotor.omega_rad_s,
+                relative_halfwidth: h,
+                harmonic: omega0 / model.rotor.omega_rad_s,
+                samples: n,
+                statistic: if worst {
+                    rotorvib_objective::BandStatistic::WorstCase
+                } else {
+                    rotorvib_objective::BandStatistic::Mean
+                },
+            }),
+        },
     };
-    let omegas = objective.omegas_rad_s().map_err(terr)?;
-    let plant = PlantBlocks::evaluate(&model.plant, frf, &partition, &omegas, opts.parallelism)
-        .map_err(terr)?;
+    let plant = match &t.over_parameter {
+        None => {
+            let omegas = objective.omegas_rad_s().map_err(terr)?;
+            PlantBlocks::evaluate(&model.plant, frf, &partition, &omegas, opts.parallelism)
+                .map_err(terr)?
+        }
+        Some((values, _)) => {
+            // One plant per parameter value, interpolated from the family at ω₀.
+            let family = model.family.as_ref().expect("validated: a family plant");
+            let rows: Vec<usize> = partition
+                .z_outputs
+                .iter()
+                .chain(&partition.y_outputs)
+                .copied()
+                .collect();
+            let cols: Vec<usize> = partition
+                .w_inputs
+                .iter()
+                .chain(&partition.u_inputs)
+                .copied()
+                .collect();
+            let factors: Vec<c64> = partition
+                .y_outputs
+                .iter()
+                .map(|&o| {
+                    model.plant.outputs()[o]
+                        .quantity
+                        .conversion_factor(Quantity::Displacement, omega0)
+                })
+                .collect::<Result<_, _>>()
+                .map_err(|e| RunError::Plant {
+                    analysis: a.name.clone(),
+                    source: e,
+                })?;
+            let mut blocks = Vec::with_capacity(values.len());
+            for &v in values {
+                let g = family
+                    .frequency_response(v, &[omega0], &model.family_eval)
+                    .map_err(|e| RunError::Objective {
+                        analysis: a.name.clone(),
+                        reason: e.to_string(),
+                    })?;
+                for w in &g.warnings {
+                    lines.push(format!(
+                        "{:<14} warning at {} = {v}: {w}",
+                        a.name,
+                        family.parameter()
+                    ));
+                }
+                let sub = faer::Mat::from_fn(rows.len(), cols.len(), |i, j| {
+                    g.value[0][(rows[i], cols[j])]
+                });
+                let mut b = rotorvib_ss::LoopBlocks::split(
+                    sub.as_ref(),
+                    partition.z_outputs.len(),
+                    partition.w_inputs.len(),
+                );
+                crate::tuning::scale_terminal_rows(&mut b, &factors).map_err(terr)?;
+                blocks.push(b);
+            }
+            PlantBlocks::from_blocks(vec![omega0; values.len()], blocks).map_err(terr)?
+        }
+    };
     let mut devices = Vec::new();
     for (di, ty, tu) in &layout.terminals {
         devices.push(AttachedDevice {
@@ -1425,13 +1496,23 @@ fn tune(
             CsvCell::Real(p.upper),
         ]);
     }
-    let objective = match t.robust {
-        None => "single-frequency".to_string(),
-        Some((h, n, worst)) => format!(
-            "rotor-speed-band ±{:.1} % ({n} speeds, {})",
-            h * 100.0,
-            if worst { "worst case" } else { "mean" }
+    let objective = match (&t.over_parameter, t.robust) {
+        (Some((values, worst)), _) => format!(
+            "parameter {} over {} values in [{}, {}] ({})",
+            model.family.as_ref().map_or("", |f| f.parameter()),
+            values.len(),
+            values.first().copied().unwrap_or(f64::NAN),
+            values.last().copied().unwrap_or(f64::NAN),
+            if *worst { "worst case" } else { "mean" }
         ),
+        (None, robust) => match robust {
+            None => "single-frequency".to_string(),
+            Some((h, n, worst)) => format!(
+                "rotor-speed-band ±{:.1} % ({n} speeds, {})",
+                h * 100.0,
+                if worst { "worst case" } else { "mean" }
+            ),
+        },
     };
     lines.push(format!(
         "{:<14} tuned {:<16} {} evaluations{}  PI {:+.2} % (start {:+.2} %)  added {:.1} kg  {}",

@@ -413,8 +413,11 @@ pub struct AnalysisSpec {
     /// Modes (structure plants): the Craig–Bampton mode counts tabulated after the full model
     /// (default none).
     pub cb_modes: Option<Spanned<Vec<i64>>>,
-    /// Parameter (family plants): the parameter values (default: the grid).
+    /// Parameter (family plants): the parameter values (default: the grid); robust tune with
+    /// `over = "parameter"`: the values J is taken over.
     pub values: Option<Spanned<Vec<f64>>>,
+    /// Robust tune: `rotor-speed` (default) or `parameter` (over a family plant's parameter).
+    pub over: Option<Spanned<String>>,
 }
 
 /// One tuning variable: a device parameter with bounds.

@@ -399,6 +399,16 @@ pub enum TuningObjective {
     },
     /// The worst case or mean of J over a rotor-speed band.
     RotorSpeed(RotorSpeedBand),
+    /// The worst case or mean of J at one frequency over the values of a plant parameter: the
+    /// [`PlantBlocks`] hold one plant's blocks per value, in the order of `values`.
+    Parameter {
+        /// The parameter values (strictly increasing: the abscissae of the mean).
+        values: Vec<f64>,
+        /// The load frequency, rad/s.
+        omega_rad_s: f64,
+        /// Worst case or trapezoidal mean.
+        statistic: BandStatistic,
+    },
 }
 
 impl TuningObjective {
@@ -467,6 +477,28 @@ impl TuningObjective {
                     })
                     .collect())
             }
+            TuningObjective::Parameter {
+                values,
+                omega_rad_s,
+                ..
+            } => {
+                positive("load frequency (rad/s)", *omega_rad_s)?;
+                if values.len() < 2 || values.windows(2).any(|w| !(w[0] < w[1])) {
+                    return Err(TuningError::InvalidValue {
+                        name: "parameter values".into(),
+                        value: values.len() as f64,
+                        reason: "at least two, finite and strictly increasing",
+                    });
+                }
+                Ok(values
+                    .iter()
+                    .map(|&v| SamplePoint {
+                        abscissa: v,
+                        omega_rad_s: *omega_rad_s,
+                        rotor_speed_rad_s: None,
+                    })
+                    .collect())
+            }
             TuningObjective::RotorSpeed(b) => {
                 positive("nominal rotor speed (rad/s)", b.nominal_rad_s)?;
                 positive("load harmonic order", b.harmonic)?;
@@ -513,6 +545,7 @@ impl TuningObjective {
             TuningObjective::SingleFrequency { .. } => BandStatistic::WorstCase,
             TuningObjective::Band { statistic, .. } => *statistic,
             TuningObjective::RotorSpeed(b) => b.statistic,
+            TuningObjective::Parameter { statistic, .. } => *statistic,
         }
     }
 }
@@ -888,12 +921,24 @@ impl TuningProblem {
             .collect();
         let n_cases = cases.len();
         let mut samples = Vec::with_capacity(points.len());
-        for p in &points {
-            let k = plant
-                .find(p.omega_rad_s)
-                .ok_or(TuningError::MissingFrequency {
-                    omega_rad_s: p.omega_rad_s,
-                })?;
+        let per_sample = matches!(objective, TuningObjective::Parameter { .. });
+        if per_sample && plant.blocks.len() != points.len() {
+            return Err(TuningError::Shape(format!(
+                "{} parameter values for {} plant blocks",
+                points.len(),
+                plant.blocks.len()
+            )));
+        }
+        for (ks, p) in points.iter().enumerate() {
+            let k = if per_sample {
+                ks
+            } else {
+                plant
+                    .find(p.omega_rad_s)
+                    .ok_or(TuningError::MissingFrequency {
+                        omega_rad_s: p.omega_rad_s,
+                    })?
+            };
             let b = &plant.blocks[k];
             let flat = |m: &Mat<c64>| {
                 let mut v = Vec::with_capacity(m.nrows() * m.ncols());

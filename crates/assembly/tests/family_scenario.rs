@@ -111,3 +111,45 @@ fn a_coarse_grid_and_values_outside_it_are_warned_about() {
         "{e}"
     );
 }
+
+#[test]
+fn robust_tuning_over_the_parameter_minimises_the_worst_j_over_the_grid() {
+    let text = std::fs::read_to_string(path()).unwrap();
+    let model = load_scenario(&path(), &text).unwrap();
+    let out = run(&model, &opts()).unwrap();
+    let tuning = out.summary.analyses[2].tuning.as_ref().unwrap();
+    assert!(
+        tuning
+            .objective
+            .starts_with("parameter support_stiffness_n_per_m over 4 values"),
+        "{}",
+        tuning.objective
+    );
+    // The parameter analysis that follows runs with the tuned stiffness over the same grid.
+    let after = out.summary.analyses[3].parameter.as_ref().unwrap();
+    let worst = after
+        .iter()
+        .filter(|r| r.devices == ["mva"])
+        .map(|r| r.j)
+        .fold(0.0f64, f64::max);
+    assert!(
+        (tuning.j - worst).abs() <= 1e-9 * worst,
+        "{} vs {worst}",
+        tuning.j
+    );
+    // No worse at its worst than the untuned start.
+    assert!(tuning.j <= tuning.j_start * (1.0 + 1e-12));
+    let before = out.summary.analyses[1].parameter.as_ref().unwrap();
+    let worst_before = before
+        .iter()
+        .filter(|r| {
+            r.devices == ["mva"] && model.family.as_ref().unwrap().grid().contains(&r.value)
+        })
+        .map(|r| r.j)
+        .fold(0.0f64, f64::max);
+    assert!(
+        tuning.j <= worst_before * (1.0 + 1e-12),
+        "{} vs {worst_before}",
+        tuning.j
+    );
+}
