@@ -2719,7 +2719,7 @@ fn validate_tune(
             (None, None) => Vec::new(),
         };
         if values.len() < 2
-            || values.windows(2).any(|w| !(w[0] < w[1]))
+            || values.windows(2).any(|w| w[0] >= w[1])
             || values.iter().any(|v| !v.is_finite())
         {
             d.at(&a.kind.span(), format!("analysis '{name}': the parameter values of a robust tune must be at least two finite, strictly increasing numbers"));

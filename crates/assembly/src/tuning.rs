@@ -483,7 +483,10 @@ impl TuningObjective {
                 ..
             } => {
                 positive("load frequency (rad/s)", *omega_rad_s)?;
-                if values.len() < 2 || values.windows(2).any(|w| !(w[0] < w[1])) {
+                if values.len() < 2
+                    || values.iter().any(|v| !v.is_finite())
+                    || values.windows(2).any(|w| w[0] >= w[1])
+                {
                     return Err(TuningError::InvalidValue {
                         name: "parameter values".into(),
                         value: values.len() as f64,
