@@ -378,6 +378,27 @@ impl LoopBlocks {
             Par::Seq,
         );
         let (rcond, inv) = rcond_complex(lhs.as_ref());
+        // The loop is ill-posed when I + G_yu K nearly cancels: measured against its terms,
+        // 1 / (max(1, ‖G_yu K‖) ‖(I + G_yu K)⁻¹‖), which also catches a single channel (whose
+        // own condition number is always 1).
+        let n1 = |x: MatRef<'_, c64>, minus_identity: bool| {
+            (0..ny)
+                .map(|j| {
+                    (0..ny)
+                        .map(|i| {
+                            let d = if minus_identity && i == j { 1.0 } else { 0.0 };
+                            (x[(i, j)] - c64::new(d, 0.0)).norm()
+                        })
+                        .sum::<f64>()
+                })
+                .fold(0.0, f64::max)
+        };
+        let relative = if ny == 0 {
+            1.0
+        } else {
+            1.0 / (n1(lhs.as_ref(), true).max(1.0) * n1(inv.as_ref(), false))
+        };
+        let rcond = rcond.min(if relative.is_finite() { relative } else { 0.0 });
         if rcond < ILL_POSED_RCOND {
             return Err(SsError::IllPosedLoop { omega_rad_s, rcond });
         }
