@@ -1028,7 +1028,12 @@ fn build_plant(
             }
         }
         let path = base.join(mat.get_ref());
+        // A file that cannot be read is one problem, not one per variable.
+        let file_failed = std::cell::Cell::new(false);
         let get = |name: &str, required: bool, d: &mut Diagnostics| -> Option<Mat<f64>> {
+            if file_failed.get() {
+                return None;
+            }
             match rotorvib_io::read_mat_matrix(&path, name) {
                 Ok(Matrix::Real(m)) => Some(m),
                 Ok(Matrix::Complex(_)) => {
@@ -1042,7 +1047,12 @@ fn build_plant(
                     None
                 }
                 Err(rotorvib_io::IoError::MatrixNotFound { .. }) if !required => None,
+                Err(e @ rotorvib_io::IoError::MatrixNotFound { .. }) => {
+                    d.at(&mat.span(), format!("plant.mat: {e}"));
+                    None
+                }
                 Err(e) => {
+                    file_failed.set(true);
                     d.at(&mat.span(), format!("plant.mat: {e}"));
                     None
                 }
@@ -1155,6 +1165,8 @@ fn build_plant(
             built.plant = Some(ss);
             built
         }
+        // A duplicated channel name was already reported at its place in the list.
+        Err(rotorvib_ss::SsError::DuplicateChannel { .. }) => built,
         Err(e) => {
             let span = match &e {
                 rotorvib_ss::SsError::Dimension { name, .. }
