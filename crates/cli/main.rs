@@ -2,7 +2,8 @@
 //!
 //! Only this binary prints, exits and parses arguments; the library crates return data and typed
 //! errors. Every command validates its whole input before it writes anything, and writes its
-//! outputs through a temporary file that is renamed into place only on success.
+//! outputs through a temporary file that is renamed into place only on success; an interrupt
+//! (Ctrl-C) removes the temporaries and exits with status 130.
 
 mod cb;
 mod frf;
@@ -39,6 +40,10 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C removes the temporary outputs and leaves earlier results as they were (output.rs).
+    if let Err(e) = output::install_interrupt_handler() {
+        eprintln!("warning: {e:#}; an interrupt may leave temporary files behind");
+    }
     let result = match cli.command {
         Command::Frf(args) => frf::run(&args),
         Command::Cb(args) => cb::run(&args),

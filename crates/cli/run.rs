@@ -3,6 +3,7 @@
 #[path = "plots.rs"]
 mod plots;
 
+use crate::output;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -80,6 +81,11 @@ pub fn list() -> Result<()> {
 }
 
 /// Moves `tmp` into place as `dest`, replacing a previous result folder.
+///
+/// The two renames (the previous results aside, the new ones into place) run under the lock of
+/// the interrupt registry ([`crate::output::PENDING`]), which also records where the previous
+/// results are until they are removed: an interrupt at any point leaves either the previous
+/// results or the new ones in `dest`, never neither.
 fn replace_folder(tmp: &Path, dest: &Path, force: bool) -> Result<()> {
     if dest.exists() {
         if !dest.is_dir() {
@@ -101,31 +107,55 @@ fn replace_folder(tmp: &Path, dest: &Path, force: bool) -> Result<()> {
                 .unwrap_or_default(),
             std::process::id()
         ));
+        let mut pending = output::pending();
         fs::rename(dest, &old)
             .with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
+        pending.set_aside(Some((old.clone(), dest.to_path_buf())));
         if let Err(e) = fs::rename(tmp, dest) {
             // Put the previous results back.
             let _ = fs::rename(&old, dest);
+            pending.set_aside(None);
             return Err(e)
                 .with_context(|| format!("cannot move the results into {}", dest.display()));
         }
-        fs::remove_dir_all(&old)
-            .with_context(|| format!("cannot remove the previous results {}", old.display()))?;
+        pending.untrack(tmp);
+        drop(pending);
+        let removed = fs::remove_dir_all(&old);
+        output::pending().set_aside(None);
+        removed.with_context(|| format!("cannot remove the previous results {}", old.display()))?;
     } else {
+        let mut pending = output::pending();
         fs::rename(tmp, dest)
             .with_context(|| format!("cannot move the results into {}", dest.display()))?;
+        pending.untrack(tmp);
     }
     Ok(())
 }
 
-/// A temporary folder removed on drop unless it was moved away.
+/// A temporary folder, registered for the interrupt handler while it exists, and removed on
+/// drop unless it was moved away.
 struct TempDir(PathBuf);
+
+impl TempDir {
+    /// Creates the folder (removing a stale one of the same name) and registers it.
+    fn create(path: PathBuf) -> Result<Self> {
+        let mut pending = output::pending();
+        if path.exists() {
+            fs::remove_dir_all(&path).ok();
+        }
+        fs::create_dir_all(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        pending.track(&path);
+        Ok(TempDir(path))
+    }
+}
 
 impl Drop for TempDir {
     fn drop(&mut self) {
+        let mut pending = output::pending();
         if self.0.exists() {
             let _ = fs::remove_dir_all(&self.0);
         }
+        pending.untrack(&self.0);
     }
 }
 
@@ -172,15 +202,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
-    let tmp = TempDir(parent.join(format!(
+    let tmp = TempDir::create(parent.join(format!(
         ".{}.rotorvib-tmp-{}",
-        dest.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        dest.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         std::process::id()
-    )));
-    if tmp.0.exists() {
-        fs::remove_dir_all(&tmp.0).ok();
-    }
-    fs::create_dir_all(&tmp.0).with_context(|| format!("cannot create {}", tmp.0.display()))?;
+    )))?;
     let json =
         serde_json::to_string_pretty(&output.summary).context("cannot serialise the summary")?;
     fs::write(tmp.0.join("summary.json"), json + "\n").context("cannot write summary.json")?;

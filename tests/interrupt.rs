@@ -1,0 +1,181 @@
+//! Ctrl-C safety of `rotorvib run` (unix: SIGINT sent with `kill -INT`).
+//!
+//! A first run writes results; a second run of the same scenario into the same folder is
+//! interrupted, once while it computes and once while its temporary result folder is being
+//! written. Either way it must exit with status 130, leave no temporary or set-aside folder, and
+//! leave the previous results byte for byte as they were.
+#![cfg(unix)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorvib"))
+}
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/interrupt")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Every file under `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+/// Names in `parent` other than the result folder itself (temporary or set-aside folders).
+fn strays(parent: &Path) -> Vec<String> {
+    std::fs::read_dir(parent)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "results")
+        .collect()
+}
+
+fn first_run(out: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let o = bin()
+        .args(["run", &data("base.toml"), "--out", &out.to_string_lossy()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let snap = snapshot(out);
+    assert!(snap.contains_key(Path::new("summary.json")));
+    snap
+}
+
+fn spawn(scenario: &str, out: &Path) -> Child {
+    bin()
+        .args([
+            "run",
+            &data(scenario),
+            "--out",
+            &out.to_string_lossy(),
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn sigint(child: &Child) {
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success(), "kill -INT failed");
+}
+
+/// Waits at most `limit`; a child still running then is killed and the test fails.
+fn wait(mut child: Child, limit: Duration) -> (Option<i32>, String) {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (status.code(), err);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("rotorvib did not stop within {limit:?} of the interrupt");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn an_interrupt_while_computing_leaves_the_previous_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    let before = first_run(&out);
+    let child = spawn("long-compute.toml", &out);
+    // The robust tuning takes minutes; the plant and the first analysis take well under a second.
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(
+        child_running(&child),
+        "the long run ended before it was interrupted"
+    );
+    sigint(&child);
+    let (code, err) = wait(child, Duration::from_secs(20));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(snapshot(&out), before, "the previous results changed");
+    assert!(strays(dir.path()).is_empty(), "{:?}", strays(dir.path()));
+}
+
+#[test]
+fn an_interrupt_while_writing_removes_the_temporary_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    let before = first_run(&out);
+    let child = spawn("large-output.toml", &out);
+    // Wait for the temporary result folder to appear, then interrupt at once.
+    let start = Instant::now();
+    let mut seen = false;
+    while start.elapsed() < Duration::from_secs(60) && child_running(&child) {
+        if strays(dir.path())
+            .iter()
+            .any(|n| n.contains("rotorvib-tmp"))
+        {
+            seen = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(seen, "the temporary result folder never appeared");
+    sigint(&child);
+    let (code, err) = wait(child, Duration::from_secs(20));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(strays(dir.path()).is_empty(), "{:?}", strays(dir.path()));
+    let after = snapshot(&out);
+    // The interrupt landed before the new results were moved into place (the writing takes
+    // seconds; the rename microseconds), so the previous results are intact.
+    assert_eq!(after, before, "the previous results changed");
+}
+
+fn child_running(child: &Child) -> bool {
+    // A process that has exited but not been reaped is a zombie: `kill -0` still succeeds, so
+    // read its state from /proc where there is one.
+    let stat = std::fs::read_to_string(format!("/proc/{}/stat", child.id()));
+    match stat {
+        Ok(s) => !s
+            .rsplit(')')
+            .next()
+            .is_some_and(|rest| rest.trim_start().starts_with('Z')),
+        Err(_) => Command::new("kill")
+            .args(["-0", &child.id().to_string()])
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false),
+    }
+}

@@ -1,0 +1,501 @@
+//! The corpus of malformed inputs in `tests/data/malformed/`: each case must make the binary
+//! exit with a failure status (not a signal, not a panic) and one clear message that names the
+//! file and the line, byte or entry that is wrong; no output file or folder may appear, and the
+//! inputs must be left byte for byte as they were.
+//!
+//! Every scenario case is run through both `rotorvib check` and `rotorvib run`, which must agree.
+//! The first comment line of each case's file says what is wrong with it. Inputs from the
+//! fuzzers' corpora (`tests/data/malformed/fuzz/<target>/`) are read here too: each must give
+//! `Ok` or a typed error naming the file, never a panic.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorvib"))
+}
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/malformed")
+}
+
+/// Every file under `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(p.clone(), std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// Runs the binary in an empty working folder and checks the failure contract. Returns stderr.
+fn expect_failure(args: &[String], needles: &[&str], outputs: &[&Path], work: &Path) -> String {
+    let o = bin().args(args).current_dir(work).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "rotorvib {args:?} must fail with status 1, got {:?}:\n{err}",
+        o.status
+    );
+    assert!(
+        !err.contains("panicked"),
+        "rotorvib {args:?} panicked:\n{err}"
+    );
+    for n in needles {
+        assert!(
+            err.contains(n),
+            "rotorvib {args:?}: expected `{n}` in the message:\n{err}"
+        );
+    }
+    // One message: one `error:` line (a validation error lists its problems below it).
+    assert_eq!(
+        err.matches("error:").count(),
+        1,
+        "rotorvib {args:?}: one message expected:\n{err}"
+    );
+    for out in outputs {
+        assert!(
+            !out.exists(),
+            "rotorvib {args:?} wrote {} on failure",
+            out.display()
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(work).unwrap().flatten().collect();
+    assert!(
+        left.is_empty(),
+        "rotorvib {args:?} left files in its working folder: {left:?}"
+    );
+    err
+}
+
+fn s(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
+}
+
+/// A scenario case: its folder under the corpus and the pieces the message must contain.
+struct Case {
+    dir: &'static str,
+    needles: &'static [&'static str],
+}
+
+const SCENARIO_CASES: &[Case] = &[
+    // Matrix files named by a scenario: the message names the scenario's key (file:line:column)
+    // and the matrix file with its line, record or byte.
+    Case {
+        dir: "mm-truncated",
+        needles: &[
+            "scenario.toml:8:5: plant.a:",
+            "mm-truncated/A.mtx: line 51: file ends after 47 of 100 entries",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-bad-banner",
+        needles: &[
+            "mm-bad-banner/A.mtx: line 1: unsupported format `arrey`",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-nan",
+        needles: &[
+            "scenario.toml:9:5: plant.b:",
+            "mm-nan/B.mtx: line 9: non-finite value `NaN`",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-inf",
+        needles: &[
+            "scenario.toml:10:5: plant.c:",
+            "mm-inf/C.mtx: line 21: non-finite value `-inf`",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-nonsquare",
+        needles: &[
+            "scenario.toml:8:5:",
+            "matrix A is 10x9, expected square",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-mismatched",
+        needles: &[
+            "scenario.toml:9:5:",
+            "matrix B is 9x5, expected 10 rows",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "mm-empty",
+        needles: &["mm-empty/A.mtx: line 1: the file is empty", "1 problem"],
+    },
+    Case {
+        dir: "mm-missing",
+        needles: &[
+            "scenario.toml:9:5: plant.b: cannot read",
+            "nothere.mtx",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "op4-ascii-truncated",
+        needles: &[
+            "op4-ascii-truncated/plant.op4: line 5, matrix `KAA`: file ends",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "op4-ascii-nan",
+        needles: &[
+            "op4-ascii-nan/plant.op4: line 5, matrix `KAA`: non-finite value `NaN`",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "op4-unknown-name",
+        needles: &[
+            "no matrix named `A` (the file holds: KAA, ZC, GAP)",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "op4-binary-truncated",
+        needles: &[
+            "op4-binary-truncated/plant.op4: record 3 (byte 68), matrix `KAA`: file ends",
+            "1 problem",
+        ],
+    },
+    // A broken MAT-file is reported once per variable read from it (A, B, C, D): see
+    // `each_fault_is_reported_once` below.
+    Case {
+        dir: "mat-truncated",
+        needles: &[
+            "scenario.toml:8:7: plant.mat:",
+            "mat-truncated/plant.mat: data element 2, byte 280:",
+        ],
+    },
+    Case {
+        dir: "mat-bad-header",
+        needles: &[
+            "scenario.toml:8:7: plant.mat:",
+            "mat-bad-header/plant.mat: byte 126:",
+            "endian indicator `XX`",
+        ],
+    },
+    // Values in the scenario itself: the message names the scenario's line and the entry.
+    Case {
+        dir: "one-blade",
+        needles: &[
+            "scenario.toml:4:10: rotor.blades is 1: a rotor has 2 to 64 blades",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "unknown-load-channel",
+        needles: &[
+            "scenario.toml:23:23: load case 'vertical': no plant input named 'hub.fx'",
+            "1 problem",
+        ],
+    },
+    // A duplicated channel is reported twice (once by the plant, once by the list): see
+    // `each_fault_is_reported_once`.
+    Case {
+        dir: "duplicate-output",
+        needles: &["scenario.toml:18:66: output channel 'roof.az' is listed twice"],
+    },
+    Case {
+        dir: "duplicate-load-case",
+        needles: &[
+            "scenario.toml:28:8: load case 'vertical' is defined twice",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "nan-amplitude",
+        needles: &[
+            "scenario.toml:23:45: amplitude must be finite and non-negative, got NaN",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "inf-rpm",
+        needles: &[
+            "scenario.toml:5:7: rotor.rpm must be a positive finite number, got inf",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "zero-length-range",
+        needles: &[
+            "scenario.toml:27:11: analysis 'h': freq_hz must be [lo, hi] with 0 <= lo < hi",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "negative-mass",
+        needles: &[
+            "scenario.toml:28:8: device 'absorber':",
+            "mass_kg is -20, it must not be negative",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "negative-stiffness",
+        needles: &[
+            "scenario.toml:28:8: device 'strut':",
+            "spring_stiffness_n_per_m is -60000, it must not be negative",
+            "1 problem",
+        ],
+    },
+    Case {
+        dir: "device-unknown-channel",
+        needles: &[
+            "scenario.toml:30:25: device 'absorber': no plant output named 'seat.ax'",
+            "1 problem",
+        ],
+    },
+    // Syntax: parsing stops at the first error, with line and column.
+    Case {
+        dir: "unknown-key",
+        needles: &["scenario.toml:6:1: unknown field `blade_count`"],
+    },
+    Case {
+        dir: "unterminated-string",
+        needles: &["scenario.toml:22:17: invalid basic string"],
+    },
+    // A broken structure plant: reported at the scenario's `structure` key with the structure
+    // file's own place; the load case's force is then unknown too (documented in
+    // docs/scenario-format.md), hence two problems.
+    Case {
+        dir: "structure-plant-unknown-node",
+        needles: &[
+            "scenario.toml:8:13: plant.structure:",
+            "structure-unknown-node/structure.toml:13:21: bushing 2 refers to node 3, which is not defined",
+            "2 problems",
+        ],
+    },
+];
+
+#[test]
+fn every_malformed_scenario_fails_with_one_message_and_writes_nothing() {
+    let before = snapshot(&corpus());
+    for case in SCENARIO_CASES {
+        let scenario = corpus().join(case.dir).join("scenario.toml");
+        assert!(scenario.is_file(), "{} missing", scenario.display());
+        let work = tempfile::tempdir().unwrap();
+        let out = work.path().join("results");
+        let default_out = corpus().join(case.dir).join("results");
+        let e1 = expect_failure(
+            &["check".into(), s(&scenario)],
+            case.needles,
+            &[&default_out],
+            work.path(),
+        );
+        let e2 = expect_failure(
+            &["run".into(), s(&scenario), "--out".into(), s(&out)],
+            case.needles,
+            &[&out, &default_out],
+            work.path(),
+        );
+        assert_eq!(e1, e2, "check and run disagree on {}", case.dir);
+    }
+    assert_eq!(before, snapshot(&corpus()), "an input file was modified");
+}
+
+/// One fault, one problem: today a broken MAT-file is reported once per variable the plant reads
+/// from it (four times), and a duplicated output channel twice (by the plant's constructor and by
+/// the channel list). Both are in rotorvib-assembly's validation (report of issue 9).
+#[test]
+fn each_fault_is_reported_once() {
+    for dir in ["mat-truncated", "mat-bad-header", "duplicate-output"] {
+        let scenario = corpus().join(dir).join("scenario.toml");
+        let work = tempfile::tempdir().unwrap();
+        expect_failure(
+            &["check".into(), s(&scenario)],
+            &["1 problem"],
+            &[],
+            work.path(),
+        );
+    }
+}
+
+#[test]
+fn malformed_structures_fail_in_rotorvib_modes() {
+    let before = snapshot(&corpus());
+    for (dir, needles) in [
+        (
+            "structure-negative-stiffness",
+            &[
+                "structure-negative-stiffness/structure.toml:7:1: component `pair`: bushing 1: stiffness diagonal 1 is negative",
+                "1 problem",
+            ][..],
+        ),
+        (
+            "structure-negative-mass",
+            &[
+                "structure-negative-mass/structure.toml:15:78: mass 2: mass_kg must be non-negative and finite, got -1",
+                "1 problem",
+            ],
+        ),
+        (
+            "structure-unknown-node",
+            &[
+                "structure-unknown-node/structure.toml:13:21: bushing 2 refers to node 3, which is not defined",
+                "1 problem",
+            ],
+        ),
+    ] {
+        let file = corpus().join(dir).join("structure.toml");
+        let work = tempfile::tempdir().unwrap();
+        let out = work.path().join("modes.csv");
+        expect_failure(
+            &[
+                "modes".into(),
+                s(&file),
+                "--cb-modes".into(),
+                "0,1".into(),
+                "--out".into(),
+                s(&out),
+            ],
+            needles,
+            &[&out],
+            work.path(),
+        );
+    }
+    assert_eq!(before, snapshot(&corpus()), "an input file was modified");
+}
+
+#[test]
+fn malformed_matrices_fail_in_rotorvib_frf() {
+    let before = snapshot(&corpus());
+    let plant = corpus().join("plant");
+    let base = |a: PathBuf, c: PathBuf, d: PathBuf, out: &Path| -> Vec<String> {
+        vec![
+            "frf".into(),
+            "--a".into(),
+            s(&a),
+            "--b".into(),
+            s(&plant.join("B.mtx")),
+            "--c".into(),
+            s(&c),
+            "--d".into(),
+            s(&d),
+            "--freq-hz".into(),
+            "1,10,5".into(),
+            "--out".into(),
+            s(out),
+        ]
+    };
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("frf.csv");
+    expect_failure(
+        &base(
+            plant.join("A.mtx"),
+            plant.join("C.mtx"),
+            corpus().join("frf-nan-d/D.mtx"),
+            &out,
+        ),
+        &["frf-nan-d/D.mtx: line 6: non-finite value `nan`"],
+        &[&out],
+        work.path(),
+    );
+    expect_failure(
+        &base(
+            plant.join("A.mtx"),
+            corpus().join("frf-truncated-c/C.mtx"),
+            plant.join("D.mtx"),
+            &out,
+        ),
+        &["frf-truncated-c/C.mtx: line 31: file ends after 27 of 50 entries"],
+        &[&out],
+        work.path(),
+    );
+    expect_failure(
+        &base(
+            corpus().join("mm-nonsquare/A.mtx"),
+            plant.join("C.mtx"),
+            plant.join("D.mtx"),
+            &out,
+        ),
+        &["mm-nonsquare/A.mtx", "10x9"],
+        &[&out],
+        work.path(),
+    );
+    assert_eq!(before, snapshot(&corpus()), "an input file was modified");
+}
+
+/// Inputs from the fuzzers' corpora (docs/fuzzing.md), replayed through the library readers:
+/// each must give `Ok` or an error naming the file, without a panic. A crash reproducer found
+/// by a future fuzzing run goes into the same folders, after its fix.
+#[test]
+fn fuzz_inputs_are_errors_not_panics() {
+    let root = corpus().join("fuzz");
+    let mut n = 0;
+    for (target, read) in [
+        ("matrix_market", read_mm as fn(&Path) -> Option<String>),
+        ("op4", read_op4),
+        ("mat", read_mat),
+    ] {
+        for e in std::fs::read_dir(root.join(target)).unwrap().flatten() {
+            let p = e.path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let result = std::panic::catch_unwind(|| read(&p));
+            let msg = result.unwrap_or_else(|_| panic!("{target}/{name} panics"));
+            if let Some(msg) = msg {
+                assert!(msg.contains(&name), "{target}/{name}: {msg}");
+            }
+            n += 1;
+        }
+    }
+    // The scenario target parses its input as `<repository>/fuzz-scenario.toml`, so that the
+    // relative paths of its seeds reach the example plant: replay them the same way.
+    let as_file = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz-scenario.toml");
+    for e in std::fs::read_dir(root.join("scenario")).unwrap().flatten() {
+        let p = e.path();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let result = std::panic::catch_unwind(|| rotorvib_assembly::load_scenario(&as_file, &text));
+        match result {
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => {
+                let msg = e.to_string();
+                assert!(msg.contains("fuzz-scenario.toml"), "{}: {msg}", p.display());
+            }
+            Err(_) => panic!("{} panics", p.display()),
+        }
+        n += 1;
+    }
+    assert!(n >= 20, "only {n} fuzz inputs under {}", root.display());
+}
+
+fn read_mm(p: &Path) -> Option<String> {
+    rotorvib_io::read_matrix_market_full(p)
+        .err()
+        .map(|e| e.to_string())
+}
+
+fn read_op4(p: &Path) -> Option<String> {
+    rotorvib_io::read_op4_full(p).err().map(|e| e.to_string())
+}
+
+fn read_mat(p: &Path) -> Option<String> {
+    match rotorvib_io::read_mat(p) {
+        Ok(vars) => vars
+            .iter()
+            .find_map(|v| rotorvib_io::read_mat_matrix(p, &v.name).err())
+            .map(|e| e.to_string()),
+        Err(e) => Some(e.to_string()),
+    }
+}
