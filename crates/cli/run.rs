@@ -240,9 +240,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         model.rotor.omega_rad_s,
         model.plant.n_states()
     );
-    for l in &output.lines {
-        println!("  {l}");
-    }
     println!(
         "wrote {} ({} tables, {} plots, {} UFF files) in {:.2} s",
         dest.display(),
@@ -251,6 +248,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         output.sweeps.len(),
         t0.elapsed().as_secs_f64()
     );
+    // The summary table last, so that a terminal ends with it.
+    for l in &output.lines {
+        println!("  {l}");
+    }
     Ok(())
 }
 
