@@ -538,3 +538,18 @@ fn normalize_by_divides_the_recorded_outputs_too_giving_the_seat_transmissibilit
     let t = davi_at_25.expect("a point near 25 Hz");
     assert!(t < 0.1, "seat/floor near 25 Hz with the DAVI: {t}");
 }
+
+#[test]
+fn a_rotor_speed_beyond_any_rotor_is_a_validation_error_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write_scenario(
+        dir.path(),
+        "fast.toml",
+        &GOOD.replace("rpm = 300.0", "rpm = 1e300"),
+    );
+    let e = run_err(&["check", &p.to_string_lossy()]);
+    assert!(
+        e.contains("fast.toml:5:") && e.contains("is beyond any rotor (at most 100 000 rpm)"),
+        "{e}"
+    );
+}

@@ -5,9 +5,9 @@
 
 use rotorvib_devices::{
     AnisotropicMva, AnisotropicMvaConfig, Davi, DaviConfig, Device, DeviceError, Elastomer,
-    Element, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig, Msa, MsaConfig, Network,
-    Parameter, PeriodicDevice, PortLiquid, Role, SpringProps, Terminal, TerminalAxis, Tma,
-    TmaConfig,
+    Element, HubPendulumConfig, HubPendulumSet, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig,
+    Msa, MsaConfig, Network, Parameter, PendulumPlane, PeriodicDevice, PortLiquid, Role,
+    SpinDirection, SpringProps, Terminal, TerminalAxis, Tma, TmaConfig, pendulum_length_m,
 };
 use rotorvib_human::{CushionConfig, HumanError, SeatedOccupant, boileau_rakheja, wan_schimmels};
 use thiserror::Error;
@@ -48,7 +48,7 @@ pub enum RecipeError {
 }
 
 /// The presets a scenario may name, with their terminals and parameters (for `rotorvib list`).
-pub const PRESETS: [(&str, &str); 9] = [
+pub const PRESETS: [(&str, &str); 10] = [
     (
         "msa",
         "mass-spring absorber across a strut; terminals [end1, end2]; beater_mass_kg, spring_stiffness_n_per_m, spring_damping_n_s_per_m, spring_loss_factor",
@@ -72,6 +72,10 @@ pub const PRESETS: [(&str, &str); 9] = [
     (
         "anisotropic-mva",
         "mast vibration absorber with k_x != k_y, periodic at 2 Omega (harmonic closure, Floquet stability; harmonic analyses only); terminals [hub_x, hub_y] (displacement-convertible motions, forces); mass_kg, stiffness_x_n_per_m, stiffness_y_n_per_m, damping_x_n_s_per_m, damping_y_n_s_per_m (rotating frame); rotor speed from [rotor]",
+    ),
+    (
+        "hub-pendulums",
+        "N >= 3 centrifugal pendulums on the hub, frequency following the rotor (in-plane Omega sqrt(R/L), out of plane Omega sqrt(1 + R/L)); axis z for out-of-plane (terminal [hub_z]), otherwise in-plane (terminals [hub_x, hub_y]); pendulums, bob_mass_kg, pivot_radius_m, and length_m or tuned_order_per_rev (rotating frame, e.g. N_b - 1 or N_b + 1 in-plane), pivot_damping_n_m_s_per_rad, clockwise = 1 for a clockwise rotor",
     ),
     (
         "wan-schimmels",
@@ -227,6 +231,44 @@ impl DeviceRecipe {
                     preset: periodic.into(),
                 });
             }
+            "hub-pendulums" => {
+                let plane = if matches!(axis, TerminalAxis::Z) {
+                    PendulumPlane::OutOfPlane
+                } else {
+                    PendulumPlane::InPlane
+                };
+                let pre = "hub-pendulums";
+                let radius = need(p, pre, "pivot_radius_m")?;
+                let length = match (param(p, "length_m"), param(p, "tuned_order_per_rev")) {
+                    (Some(l), _) => l,
+                    (None, Some(order)) => pendulum_length_m(plane, order, radius)?,
+                    (None, None) => need(p, pre, "length_m")?,
+                };
+                let count = need(p, pre, "pendulums")?;
+                if !(count.fract() == 0.0 && (3.0..=64.0).contains(&count)) {
+                    return Err(DeviceError::Unsupported {
+                        reason: format!(
+                            "hub-pendulums: pendulums must be a whole number from 3 to 64, got {count}"
+                        ),
+                    }
+                    .into());
+                }
+                Box::new(HubPendulumSet::new(HubPendulumConfig {
+                    pendulums: count as usize,
+                    plane,
+                    bob_mass_kg: need(p, pre, "bob_mass_kg")?,
+                    pivot_radius_m: radius,
+                    length_m: length,
+                    pivot_damping_n_m_s_per_rad: param(p, "pivot_damping_n_m_s_per_rad")
+                        .unwrap_or(0.0),
+                    rotor_speed_rad_s,
+                    spin: if param(p, "clockwise").unwrap_or(0.0) != 0.0 {
+                        SpinDirection::ClockwiseFromAbove
+                    } else {
+                        SpinDirection::CounterClockwiseFromAbove
+                    },
+                })?)
+            }
             "wan-schimmels" => Box::new(SeatedOccupant::new(&wan_schimmels(), self.cushion)?),
             "boileau-rakheja" => Box::new(SeatedOccupant::new(&boileau_rakheja(), self.cushion)?),
             "network" => {
@@ -254,7 +296,7 @@ impl DeviceRecipe {
         };
         // Every parameter goes through the device's own setter: unknown names are reported with
         // the list the device knows, values outside its physical bounds are refused.
-        let constructor_only = ["fixture"];
+        let constructor_only = ["fixture", "pendulums", "tuned_order_per_rev", "clockwise"];
         for (k, v) in p {
             if self.preset == "network" || constructor_only.contains(&k.as_str()) {
                 continue;

@@ -536,13 +536,14 @@ fn validate_devices(
             );
             continue;
         }
-        let axis = parse_axis(
-            dv.axis
-                .as_ref()
-                .map_or(if preset == "msa" { "strut" } else { "z" }, |a| {
-                    a.get_ref().as_str()
-                }),
-        );
+        let axis = parse_axis(dv.axis.as_ref().map_or(
+            match preset.as_str() {
+                "msa" => "strut",
+                "hub-pendulums" => "in-plane",
+                _ => "z",
+            },
+            |a| a.get_ref().as_str(),
+        ));
         let params = table_numbers(&dv.params, &format!("device '{name}': params"), &span, d);
         let cushion = dv.cushion.as_ref().map(|c| {
             let c = c.get_ref();
@@ -751,6 +752,29 @@ fn validate_rotor(spec: &ScenarioSpec, d: &mut Diagnostics) -> Option<Rotor> {
             );
             None
         }
+    };
+    // No rotor turns faster than 100 000 rpm; beyond that the number is a unit slip, and the
+    // analyses would fail later with far less clear messages.
+    const MAX_OMEGA_RAD_S: f64 = 100_000.0 * 2.0 * PI / 60.0;
+    let omega = match omega {
+        Some(w) if w > MAX_OMEGA_RAD_S => {
+            let span = r
+                .rpm
+                .as_ref()
+                .or(r.omega_rad_s.as_ref())
+                .map(|v| v.span())
+                .unwrap_or_else(|| spec.rotor.span());
+            d.at(
+                &span,
+                format!(
+                    "the rotor speed {:.6e} rad/s ({:.6e} rpm) is beyond any rotor (at most 100 000 rpm): check the unit",
+                    w,
+                    w * 60.0 / (2.0 * PI)
+                ),
+            );
+            None
+        }
+        other => other,
     };
     Some(Rotor {
         blades: blades_ok?,
