@@ -1360,6 +1360,34 @@ fn build_structure_plant(
     built.structure = Some(model);
 }
 
+/// An optional keyword: absent gives the first of `choices`; a word not among them is reported at
+/// its place (`key 'word' is not a or b`) and gives `None`.
+fn choice<T: Copy>(
+    v: Option<&Spanned<String>>,
+    key: &str,
+    choices: &[(&str, T)],
+    d: &mut Diagnostics,
+) -> Option<T> {
+    let Some(v) = v else {
+        return Some(choices[0].1);
+    };
+    let found = choices
+        .iter()
+        .find(|(w, _)| w == v.get_ref())
+        .map(|(_, t)| *t);
+    if found.is_none() {
+        d.at(
+            &v.span(),
+            format!(
+                "{key} '{}' is not {}",
+                v.get_ref(),
+                choices.iter().map(|c| c.0).collect::<Vec<_>>().join(" or ")
+            ),
+        );
+    }
+    found
+}
+
 /// `kind = "interconnect"`: subsystems (plants of their own, servo actuators, flight-mechanics
 /// blocks) joined by named signals (`rotorvib_ss::interconnect`).
 fn build_interconnect_plant(
@@ -1479,36 +1507,26 @@ fn build_interconnect_plant(
             None => ok = false,
         }
     }
-    let implicit = match p
-        .implicit
-        .as_ref()
-        .map(|v| (v.get_ref().as_str(), v.span()))
-    {
-        None | Some(("by-name", _)) => ImplicitConnections::ByName,
-        Some(("explicit", _)) => ImplicitConnections::ExplicitOnly,
-        Some((other, span)) => {
-            d.at(
-                &span,
-                format!("plant.implicit '{other}' is not by-name or explicit"),
-            );
-            ImplicitConnections::ByName
-        }
-    };
-    let algebraic_loops = match p
-        .algebraic_loops
-        .as_ref()
-        .map(|v| (v.get_ref().as_str(), v.span()))
-    {
-        None | Some(("reject", _)) => AlgebraicLoopPolicy::Reject,
-        Some(("solve", _)) => AlgebraicLoopPolicy::SolveWellPosed,
-        Some((other, span)) => {
-            d.at(
-                &span,
-                format!("plant.algebraic_loops '{other}' is not reject or solve"),
-            );
-            AlgebraicLoopPolicy::Reject
-        }
-    };
+    let implicit = choice(
+        p.implicit.as_ref(),
+        "plant.implicit",
+        &[
+            ("by-name", ImplicitConnections::ByName),
+            ("explicit", ImplicitConnections::ExplicitOnly),
+        ],
+        d,
+    )
+    .unwrap_or(ImplicitConnections::ByName);
+    let algebraic_loops = choice(
+        p.algebraic_loops.as_ref(),
+        "plant.algebraic_loops",
+        &[
+            ("reject", AlgebraicLoopPolicy::Reject),
+            ("solve", AlgebraicLoopPolicy::SolveWellPosed),
+        ],
+        d,
+    )
+    .unwrap_or(AlgebraicLoopPolicy::Reject);
     let connections: Vec<Connection> = p
         .connections
         .iter()
@@ -1597,21 +1615,16 @@ fn build_family_plant(
         );
         return;
     }
-    built.family_eval.method = match p
-        .interpolation
-        .as_ref()
-        .map(|v| (v.get_ref().as_str(), v.span()))
-    {
-        None | Some(("cubic", _)) => Interpolation::Cubic,
-        Some(("linear", _)) => Interpolation::Linear,
-        Some((other, span)) => {
-            d.at(
-                &span,
-                format!("plant.interpolation '{other}' is not linear or cubic"),
-            );
-            Interpolation::Cubic
-        }
-    };
+    built.family_eval.method = choice(
+        p.interpolation.as_ref(),
+        "plant.interpolation",
+        &[
+            ("cubic", Interpolation::Cubic),
+            ("linear", Interpolation::Linear),
+        ],
+        d,
+    )
+    .unwrap_or(Interpolation::Cubic);
     let mut plants = Vec::new();
     let mut first: Option<BuiltPlant> = None;
     for pt in points {
@@ -1864,39 +1877,32 @@ fn rotor_config(
             }
         }
     }
-    let rotation = match s
-        .rotation
-        .as_ref()
-        .map(|v| (v.get_ref().as_str(), v.span()))
-    {
-        None | Some(("counter-clockwise", _)) => RotationSense::CounterClockwiseFromAbove,
-        Some(("clockwise", _)) => RotationSense::ClockwiseFromAbove,
-        Some((other, span)) => {
-            d.at(
-                &span,
-                format!("plant.rotor.rotation '{other}' is not counter-clockwise or clockwise"),
-            );
-            ok = false;
-            RotationSense::CounterClockwiseFromAbove
-        }
-    };
-    let inertia = match s
-        .blade_inertia
-        .as_ref()
-        .map(|v| (v.get_ref().as_str(), v.span()))
-    {
-        None | Some(("in-structure", _)) => BladeInertiaAtHub::AlreadyInStructure,
-        Some(("added", _)) => BladeInertiaAtHub::Included,
-        Some((other, span)) => {
-            d.at(
-                &span,
-                format!("plant.rotor.blade_inertia '{other}' is not in-structure or added"),
-            );
-            ok = false;
-            BladeInertiaAtHub::AlreadyInStructure
-        }
-    };
-    let (Some(rotor), Some(hub_dofs), true) = (rotor, hub_dofs, ok) else {
+    let rotation = choice(
+        s.rotation.as_ref(),
+        "plant.rotor.rotation",
+        &[
+            (
+                "counter-clockwise",
+                RotationSense::CounterClockwiseFromAbove,
+            ),
+            ("clockwise", RotationSense::ClockwiseFromAbove),
+        ],
+        d,
+    );
+    ok &= rotation.is_some();
+    let inertia = choice(
+        s.blade_inertia.as_ref(),
+        "plant.rotor.blade_inertia",
+        &[
+            ("in-structure", BladeInertiaAtHub::AlreadyInStructure),
+            ("added", BladeInertiaAtHub::Included),
+        ],
+        d,
+    );
+    ok &= inertia.is_some();
+    let (Some(rotor), Some(hub_dofs), Some(rotation), Some(inertia), true) =
+        (rotor, hub_dofs, rotation, inertia, ok)
+    else {
         return None;
     };
     let cfg = RotorConfig {
@@ -2043,24 +2049,15 @@ fn validate_sensors(
     d: &mut Diagnostics,
 ) -> Vec<Sensor> {
     // The objective's default weighting of acceleration sensors.
-    let seated = match spec
-        .objective
-        .as_ref()
-        .and_then(|o| o.get_ref().iso_weighting.as_ref())
-    {
-        None => false,
-        Some(v) => match v.get_ref().as_str() {
-            "none" => false,
-            "seated" => true,
-            other => {
-                d.at(
-                    &v.span(),
-                    format!("[objective] iso_weighting '{other}' is not none or seated"),
-                );
-                false
-            }
-        },
-    };
+    let seated = choice(
+        spec.objective
+            .as_ref()
+            .and_then(|o| o.get_ref().iso_weighting.as_ref()),
+        "[objective] iso_weighting",
+        &[("none", false), ("seated", true)],
+        d,
+    )
+    .unwrap_or(false);
     let mut out = Vec::new();
     let mut seen = HashSet::new();
     for s in &spec.sensors {
