@@ -1323,7 +1323,35 @@ fn build_structure_plant(
     match crate::structure::export_structure(&model) {
         Ok(mm) => {
             let mut axes = model.output_axes.clone();
+            if let (Some(f), Some(_)) = (&p.flight, &rotor_cfg) {
+                d.at(
+                    &f.span(),
+                    "plant.flight and plant.rotor cannot be combined yet: the rotor's coupling makes the plant non-modal, and the flight substitution needs the modal plant",
+                );
+            }
             let ss = match rotor_cfg {
+                None if p.flight.is_some() => {
+                    let f = p.flight.as_ref().expect("given");
+                    match flight_substitution(&mm, f, built.rigid_rad_s, d) {
+                        Some(sub) => {
+                            built.flight_states = vec![sub.flight_states.clone()];
+                            axes = sub
+                                .plant
+                                .outputs()
+                                .iter()
+                                .map(|c| {
+                                    model
+                                        .outputs
+                                        .iter()
+                                        .position(|o| o.name == c.name)
+                                        .map_or_else(|| default_axis(&c.name), |i| axes[i].clone())
+                                })
+                                .collect();
+                            Some(sub.plant)
+                        }
+                        None => None,
+                    }
+                }
                 None => Some(mm.state_space),
                 Some((r, (cfg, hub))) => {
                     let hub: Vec<&str> = hub.iter().map(String::as_str).collect();
@@ -1694,6 +1722,22 @@ fn flight_block_of(
     f: &Spanned<crate::schema::FlightSpec>,
     d: &mut Diagnostics,
 ) -> Option<StateSpace> {
+    let model = flight_model_of(name, f, d)?;
+    match rotorvib_ss::flight_block(&model) {
+        Ok(ss) => Some(ss),
+        Err(e) => {
+            d.at(&f.span(), format!("subsystem '{name}': {e}"));
+            None
+        }
+    }
+}
+
+/// The flight model of a `flight` table.
+fn flight_model_of(
+    name: &str,
+    f: &Spanned<crate::schema::FlightSpec>,
+    d: &mut Diagnostics,
+) -> Option<rotorvib_ss::blocks::FlightModel> {
     use rotorvib_ss::blocks::{ControlDerivatives, FlightModel, Lateral, Longitudinal, Trim};
     let v = f.get_ref();
     let mut ok = true;
@@ -1819,13 +1863,144 @@ fn flight_block_of(
         }),
         controls,
     };
-    match rotorvib_ss::flight_block(&model) {
-        Ok(ss) => Some(ss),
+    Some(model)
+}
+
+/// `[plant.flight]`: the flight block on the rigid-body modal coordinates of the exported modal
+/// plant. The rigid mode shapes at the reference point give, mass-normalised, the rigid mass
+/// matrix there (M = Ψ⁻ᵀΨ⁻¹) and from its coupling block the CG (M_θt = m[c×], c = CG − point).
+fn flight_substitution(
+    mm: &rotorvib_cms::ModalModel,
+    f: &Spanned<crate::schema::StructureFlightSpec>,
+    rigid_rad_s: f64,
+    d: &mut Diagnostics,
+) -> Option<rotorvib_ss::Substituted> {
+    use rotorvib_ss::{RigidModeMap, RigidSubstitution};
+    let s = f.get_ref();
+    let ss = &mm.state_space;
+    let rigid: Vec<usize> = (0..mm.rigid.len()).filter(|&i| mm.rigid[i]).collect();
+    if rigid.len() != 6 {
+        d.at(
+            &f.span(),
+            format!(
+                "plant.flight: the structure has {} rigid-body modes; a flight block replaces exactly 6 (a free-free structure)",
+                rigid.len()
+            ),
+        );
+        return None;
+    }
+    let names = s.reference_outputs.get_ref();
+    let want = [
+        Quantity::Displacement,
+        Quantity::Displacement,
+        Quantity::Displacement,
+        Quantity::Rotation,
+        Quantity::Rotation,
+        Quantity::Rotation,
+    ];
+    let mut rows = Vec::new();
+    for (k, n) in names.iter().enumerate() {
+        match ss.outputs().iter().position(|c| c.name == *n) {
+            Some(o) if k < 6 && ss.outputs()[o].quantity == want[k] => rows.push(o),
+            _ => {
+                d.at(
+                    &s.reference_outputs.span(),
+                    format!(
+                        "plant.flight.reference_outputs: give the displacements x, y, z and rotations x, y, z of one point; '{n}' is not the {}",
+                        if k < 6 { want[k].to_string() } else { "one too many".into() }
+                    ),
+                );
+                return None;
+            }
+        }
+    }
+    if rows.len() != 6 {
+        d.at(
+            &s.reference_outputs.span(),
+            format!(
+                "plant.flight.reference_outputs: give 6 outputs, got {}",
+                rows.len()
+            ),
+        );
+        return None;
+    }
+    let psi_node = Mat::<f64>::from_fn(6, 6, |i, j| mm.output_weights[(rows[i], rigid[j])]);
+    // M at the point, structural axes: Ψ⁻ᵀ Ψ⁻¹ (the rigid modes are mass-normalised).
+    let Some(inv) = inverse_of(&psi_node) else {
+        d.at(&s.reference_outputs.span(), "plant.flight.reference_outputs: the rigid-body mode shapes at this point are singular (the six outputs do not span the rigid motions)");
+        return None;
+    };
+    let m_node = inv.transpose() * &inv;
+    let mass = m_node[(0, 0)];
+    let c = [
+        m_node[(5, 1)] / mass,
+        m_node[(3, 2)] / mass,
+        m_node[(4, 0)] / mass,
+    ];
+    let node_minus_cg = [-c[0], -c[1], -c[2]];
+    let r = s
+        .structure_to_body
+        .as_ref()
+        .map_or([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], |v| {
+            *v.get_ref()
+        });
+    let err = |e: String, d: &mut Diagnostics| d.at(&f.span(), format!("plant.flight: {e}"));
+    let psi_cg = match RigidModeMap::shapes_at_cg(&psi_node, node_minus_cg, r) {
+        Ok(p) => p,
         Err(e) => {
-            d.at(&f.span(), format!("subsystem '{name}': {e}"));
+            err(e.to_string(), d);
+            return None;
+        }
+    };
+    // The rigid mass matrix at the CG in body axes, from the same mass-normalised shapes.
+    let Some(inv_cg) = inverse_of(&psi_cg) else {
+        err("the rigid-body shapes at the CG are singular".into(), d);
+        return None;
+    };
+    let m_cg = inv_cg.transpose() * &inv_cg;
+    let map = match RigidModeMap::from_shapes_at_cg(psi_cg, &m_cg) {
+        Ok(m) => m,
+        Err(e) => {
+            err(e.to_string(), d);
+            return None;
+        }
+    };
+    let model = flight_model_of("flight", &s.derivatives, d)?;
+    // ∂y/∂η̈_r: the export's modal weights on the rigid modes, for the acceleration outputs.
+    let accel = Mat::<f64>::from_fn(ss.n_outputs(), 6, |o, j| match ss.outputs()[o].quantity {
+        Quantity::Acceleration | Quantity::AngularAcceleration => mm.output_weights[(o, rigid[j])],
+        _ => 0.0,
+    });
+    match rotorvib_ss::substitute_rigid_body(
+        ss,
+        &RigidSubstitution {
+            flight: model,
+            map,
+            rigid_threshold_rad_s: rigid_rad_s,
+            rigid_accel_rows: accel,
+        },
+    ) {
+        Ok(sub) => Some(sub),
+        Err(e) => {
+            err(e.to_string(), d);
             None
         }
     }
+}
+
+/// The inverse of a small matrix, `None` when it is singular to working accuracy
+/// (‖A A⁻¹ − I‖ > 1e-8).
+fn inverse_of(a: &Mat<f64>) -> Option<Mat<f64>> {
+    let n = a.nrows();
+    let inv = faer::linalg::solvers::DenseSolveCore::inverse(&a.full_piv_lu());
+    let r = a * &inv;
+    let ok = (0..n).all(|i| {
+        (0..n).all(|j| {
+            let e = r[(i, j)] - if i == j { 1.0 } else { 0.0 };
+            e.is_finite() && e.abs() <= 1e-8
+        })
+    });
+    ok.then_some(inv)
 }
 
 /// The rotor of `[plant.rotor]` with N_b and Ω from `[rotor]`, and its hub outputs.

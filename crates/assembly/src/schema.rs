@@ -193,6 +193,8 @@ pub struct PlantSpec {
     pub rigid_body_threshold_hz: Option<Spanned<f64>>,
     /// Structure plant: the rotor's blades in multiblade coordinates, coupled to the hub.
     pub rotor: Option<Spanned<RotorPlantSpec>>,
+    /// Structure plant: flight mechanics in place of the free rigid-body modes.
+    pub flight: Option<Spanned<StructureFlightSpec>>,
     /// Interconnect plant: the subsystems.
     pub subsystems: Option<Vec<Spanned<SubsystemSpec>>>,
     /// Interconnect plant: explicit connections `{ from = "sub.out", to = "sub.in", gain? }`.
@@ -275,6 +277,24 @@ pub struct FlightSpec {
     /// Control derivatives `[{ channel, x?, y?, z?, l?, m?, n? }, …]` (per unit control).
     #[serde(default)]
     pub controls: Vec<Spanned<toml::Table>>,
+}
+
+/// `[plant.flight]` (structure plants): a 6-DOF flight-mechanics block that replaces the
+/// structure's free rigid-body dynamics (the derivatives act on the rigid-body modal coordinates;
+/// no second rigid inertia is added).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureFlightSpec {
+    /// Six outputs of one point: displacements along x, y, z and rotations about x, y, z
+    /// (structural axes), from which the rigid-body mode shapes, the rigid mass matrix and the
+    /// CG are read.
+    pub reference_outputs: Spanned<Vec<String>>,
+    /// Structural to body axes, a proper rotation (default diag(−1, 1, −1): x aft, y starboard,
+    /// z up to body x forward, y starboard, z down).
+    pub structure_to_body: Option<Spanned<[[f64; 3]; 3]>>,
+    /// `[plant.flight.derivatives]`: the trim and derivatives (lateral ones required here), as
+    /// a subsystem's `flight`.
+    pub derivatives: Spanned<FlightSpec>,
 }
 
 /// `[[plant.connections]]`.
