@@ -1442,6 +1442,7 @@ fn build_interconnect_plant(
     let mut ok = true;
     let mut rigid = None;
     let mut flight_names = Vec::new();
+    let mut nested_flight: Vec<(String, std::ops::Range<usize>)> = Vec::new();
     for sub in subs {
         let s = sub.get_ref();
         let name = s.name.get_ref().clone();
@@ -1471,6 +1472,8 @@ fn build_interconnect_plant(
             }
             let b = build_plant(inner, &sp.span(), base, rotor, d);
             rigid = Some(rigid.map_or(b.rigid_rad_s, |r: f64| r.max(b.rigid_rad_s)));
+            // A structure with [plant.flight] brings its flight states (shifted after the join).
+            nested_flight.extend(b.flight_states.iter().map(|r| (name.clone(), r.clone())));
             if let Some(ss) = &b.plant {
                 for (c, a) in ss.outputs().iter().zip(&b.axes) {
                     axes.insert(c.name.clone(), a.clone());
@@ -1585,6 +1588,10 @@ fn build_interconnect_plant(
             built.flight_states = flight_names
                 .iter()
                 .filter_map(|n| ic.states_of(n))
+                .chain(nested_flight.iter().filter_map(|(n, r)| {
+                    ic.states_of(n)
+                        .map(|at| at.start + r.start..at.start + r.end)
+                }))
                 .collect();
             let ss = ic.plant;
             built.axes = ss

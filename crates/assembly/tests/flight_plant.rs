@@ -64,3 +64,42 @@ fn flight_needs_a_free_structure_and_six_motions_of_one_point() {
     let e = load_scenario(&p, &text).unwrap_err().to_string();
     assert!(e.contains("'hub.az' is not the displacement"), "{e}");
 }
+
+#[test]
+fn servo_actuators_drive_the_flight_block_by_signal_name() {
+    let (flight, servo) = (
+        load("generic-5-blade-flight.toml"),
+        load("generic-5-blade-flight-servo.toml"),
+    );
+    assert_eq!(
+        servo.plant.n_states(),
+        flight.plant.n_states() + 4,
+        "two 2nd-order servos"
+    );
+    let inputs: Vec<&str> = servo
+        .plant
+        .inputs()
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    assert!(
+        inputs.contains(&"coll.cmd") && inputs.contains(&"lon.cmd"),
+        "{inputs:?}"
+    );
+    assert!(!inputs.contains(&"collective") && !inputs.contains(&"longitudinal"));
+    // The nested structure's flight states are found inside the interconnect: 12 flight poles,
+    // the same as without the servos (the servos feed the block, the block does not feed them).
+    let fl = rotorvib_assembly::loops::flight_poles(&servo, &servo.plant).unwrap();
+    assert_eq!(fl.len(), 12);
+    let trace: f64 = fl.iter().map(|p| p.re).sum();
+    assert!((trace + 9.22).abs() < 1e-6, "{trace}");
+    // The servo poles: −ζω_a ± jω_a√(1 − ζ²), ω_a = 2π·8 rad/s, ζ = 0.7, twice.
+    let wa = 2.0 * std::f64::consts::PI * 8.0;
+    let target = faer::c64::new(-0.7 * wa, wa * (1.0f64 - 0.49).sqrt());
+    let poles = rotorvib_ss::poles(&servo.plant).unwrap();
+    let near = poles
+        .iter()
+        .filter(|p| (**p - target).norm() < 1e-6 * wa)
+        .count();
+    assert_eq!(near, 2, "servo poles");
+}
