@@ -74,8 +74,8 @@ pub fn list() -> Result<()> {
     }
     println!();
     println!("analyses:");
-    for (k, what) in ANALYSIS_KINDS {
-        println!("  {k:<10} {what}");
+    for k in ANALYSIS_KINDS {
+        println!("  {:<10} {}", k.name, k.help);
     }
     Ok(())
 }

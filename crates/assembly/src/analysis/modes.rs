@@ -3,11 +3,19 @@
 //! the analysis names, so that convergence can be read down the table (a reduced model's
 //! frequencies are upper bounds of the full model's, by Rayleigh–Ritz).
 
+use super::*;
 use crate::model::{Analysis, AnalysisKind, Model};
 use crate::structure::{ModeRow, StructureError, mode_table};
 use rotorvib_io::{CsvCell, CsvTable};
 use serde::Serialize;
 use thiserror::Error;
+
+/// The `modes` kind in the registry.
+pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
+    name: "modes",
+    help: "normal modes of a structure plant, full and Craig–Bampton reduced; keys: cb_modes = [N, …] (default [])",
+    validate,
+};
 
 /// How many elastic frequencies per model the summary lists.
 pub const SUMMARY_ELASTIC_MODES: usize = 6;
@@ -168,4 +176,76 @@ fn summarize(label: &str, rows: &[ModeRow]) -> ModelModes {
             .map(|r| r.freq_hz)
             .collect(),
     }
+}
+
+/// The kind's own keys, validated.
+pub(crate) fn validate(
+    cx: &KindCx<'_>,
+    a: &AnalysisSpec,
+    name: &str,
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    let KindCx {
+        spec,
+        plant: _,
+        structure,
+        loads: _,
+        load_cases: _,
+        sensors: _,
+        sets: _,
+        devices: _,
+    } = *cx;
+    validate_modes(spec, a, name, structure, d)
+}
+
+pub(crate) fn validate_modes(
+    spec: &ScenarioSpec,
+    a: &AnalysisSpec,
+    name: &str,
+    structure: Option<&StructureModel>,
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    if spec.plant.get_ref().kind.get_ref() != "structure" {
+        d.at(
+            &a.kind.span(),
+            format!(
+                "analysis '{name}': a modes analysis needs a structure plant ([plant] kind = \"structure\")"
+            ),
+        );
+        return None;
+    }
+    let mut cb_modes = Vec::new();
+    if let Some(c) = &a.cb_modes {
+        for &n in c.get_ref() {
+            if !(0..=100_000).contains(&n) {
+                d.at(
+                    &c.span(),
+                    format!("analysis '{name}': cb_modes entries must be mode counts between 0 and 100000, got {n}"),
+                );
+                return None;
+            }
+            if cb_modes.contains(&(n as usize)) {
+                d.at(
+                    &c.span(),
+                    format!("analysis '{name}': cb_modes lists {n} twice"),
+                );
+                return None;
+            }
+            cb_modes.push(n as usize);
+        }
+        if let Some(s) = structure
+            && !cb_modes.is_empty()
+            && !s.has_reductions()
+        {
+            d.at(
+                &c.span(),
+                format!(
+                    "analysis '{name}': cb_modes needs a component with a [components.cb] table (its boundary) in {}",
+                    s.file.display()
+                ),
+            );
+            return None;
+        }
+    }
+    Some(AnalysisKind::Modes { cb_modes })
 }

@@ -1,0 +1,191 @@
+//! The `rpm` analysis: J and PI of every device set over a rotor-speed band.
+
+use super::*;
+use crate::loops::ClosedLoop;
+use crate::model::{Analysis, AnalysisKind, Model};
+use crate::run::*;
+use faer::c64;
+use rotorvib_io::{CsvCell, CsvTable};
+use rotorvib_objective::ParameterWeights;
+use rotorvib_objective::PerformanceIndex;
+use rotorvib_ss::FrequencyResponse;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The `rpm` kind in the registry.
+pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
+    name: "rpm",
+    help: "J and PI of every device set over a rotor-speed band; keys: speed_band_percent (5), samples (11), load_cases",
+    validate,
+};
+
+/// J and PI at one rotor speed for one load case and device set.
+#[derive(Debug, Clone, Serialize)]
+pub struct RpmRecord {
+    /// Load case.
+    pub load_case: String,
+    /// Device set (`nominal` for fixtures only).
+    pub devices: String,
+    /// Rotor speed, rpm.
+    pub rpm: f64,
+    /// Load frequency, Hz.
+    pub freq_hz: f64,
+    /// J.
+    pub j: f64,
+    /// J₀ at the same speed.
+    pub j0: f64,
+    /// PI, percent.
+    pub pi_percent: f64,
+}
+
+pub(crate) fn rpm(
+    model: &Model,
+    a: &Analysis,
+    frf: &FrequencyResponse,
+    built: &mut Built,
+    halfwidth: f64,
+    samples: usize,
+) -> Result<(Vec<RpmRecord>, CsvTable), RunError> {
+    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let (base, sets) = configs(model, a);
+    let omega0 = model.rotor.omega_rad_s;
+    let mut records = Vec::new();
+    let mut table = CsvTable::new([
+        "load_case",
+        "devices",
+        "rpm",
+        "freq_hz",
+        "j",
+        "j0",
+        "pi_percent",
+    ]);
+    let base_loop =
+        ClosedLoop::new(model, frf, &base.members, &sensor_rows).map_err(|e| loop_err(a, e))?;
+    let set_loops: Vec<ClosedLoop> = sets
+        .iter()
+        .map(|c| ClosedLoop::new(model, frf, &c.members, &sensor_rows).map_err(|e| loop_err(a, e)))
+        .collect::<Result<_, _>>()?;
+    for &lci in &a.load_cases {
+        let lc = &model.load_cases[lci];
+        let per_rev = lc.omega_rad_s / omega0;
+        let w = load_vector(lc, model.plant.n_inputs());
+        for k in 0..samples {
+            let omega_rotor =
+                omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
+            let om = per_rev * omega_rotor;
+            // Devices that turn with the rotor follow its speed.
+            for d in built.devices.iter_mut().flatten() {
+                if d.parameters()
+                    .iter()
+                    .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
+                {
+                    d.set_parameter(crate::tuning::ROTOR_SPEED_PARAMETER, omega_rotor)
+                        .map_err(|e| RunError::Objective {
+                            analysis: a.name.clone(),
+                            reason: e.to_string(),
+                        })?;
+                }
+            }
+            let (z0, _) = base_loop
+                .response(model, &built.refs(&base.members), &w, om)
+                .map_err(|e| loop_err(a, e))?;
+            let index = PerformanceIndex::new_flat(
+                sensor_weights_at(model, om, a)?,
+                ParameterWeights::zero(0),
+                &[1.0],
+                &z0,
+            )
+            .map_err(|e| RunError::Objective {
+                analysis: a.name.clone(),
+                reason: e.to_string(),
+            })?;
+            let mut push = |label: String, z: &[c64], cost: f64| -> Result<(), RunError> {
+                let mut v = index
+                    .evaluate_flat(z, &[])
+                    .map_err(|e| RunError::Objective {
+                        analysis: a.name.clone(),
+                        reason: e.to_string(),
+                    })?;
+                v.j += cost;
+                v.pi_percent = rotorvib_objective::pi_percent(v.j, v.j0);
+                let rpm = omega_rotor * 60.0 / (2.0 * PI);
+                table.rows.push(vec![
+                    CsvCell::Text(lc.name.clone()),
+                    CsvCell::Text(label.clone()),
+                    CsvCell::Real(rpm),
+                    CsvCell::Real(om / (2.0 * PI)),
+                    CsvCell::Real(v.j),
+                    CsvCell::Real(v.j0),
+                    CsvCell::Real(v.pi_percent),
+                ]);
+                records.push(RpmRecord {
+                    load_case: lc.name.clone(),
+                    devices: label,
+                    rpm,
+                    freq_hz: om / (2.0 * PI),
+                    j: v.j,
+                    j0: v.j0,
+                    pi_percent: v.pi_percent,
+                });
+                Ok(())
+            };
+            push("nominal".into(), &z0, 0.0)?;
+            for (c, l) in sets.iter().zip(&set_loops) {
+                let (z, _) = l
+                    .response(model, &built.refs(&c.members), &w, om)
+                    .map_err(|e| loop_err(a, e))?;
+                let cost = parameter_cost(
+                    model,
+                    &c.treatments,
+                    |i| Some(built.parameters(i)),
+                    |_, _| false,
+                );
+                push(c.label.join("+"), &z, cost)?;
+            }
+        }
+    }
+    // Back to the nominal rotor speed.
+    for d in built.devices.iter_mut().flatten() {
+        if d.parameters()
+            .iter()
+            .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
+        {
+            let _ = d.set_parameter(crate::tuning::ROTOR_SPEED_PARAMETER, omega0);
+        }
+    }
+    Ok((records, table))
+}
+
+/// The kind's own keys, validated.
+pub(crate) fn validate(
+    cx: &KindCx<'_>,
+    a: &AnalysisSpec,
+    name: &str,
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    let KindCx {
+        spec,
+        plant: _,
+        structure: _,
+        loads: _,
+        load_cases: _,
+        sensors: _,
+        sets: _,
+        devices: _,
+    } = *cx;
+    let halfwidth = band_fraction(a, name, d);
+    let samples = sample_count(a, name, d);
+    if spec.load_cases.is_empty() {
+        d.at(
+            &a.kind.span(),
+            format!("analysis '{name}': an rpm analysis needs [[load_cases]]"),
+        );
+    }
+    match (halfwidth, samples) {
+        (Some(h), Some(n)) => Some(AnalysisKind::Rpm {
+            halfwidth: h,
+            samples: n,
+        }),
+        _ => None,
+    }
+}

@@ -1,0 +1,395 @@
+//! The `sweep` analysis: the response over a frequency band, nominal and with each device set.
+
+use super::*;
+use crate::loops::ClosedLoop;
+use crate::model::{Analysis, AnalysisKind, Model};
+use crate::run::*;
+use faer::c64;
+use rayon::prelude::*;
+use rotorvib_io::{CsvCell, CsvTable};
+use rotorvib_ss::{FrequencyResponse, Parallelism, Quantity};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The `sweep` kind in the registry.
+pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
+    name: "sweep",
+    help: "response over a band; keys: freq_hz = [lo, hi] (Hz), points (400), log (true), outputs, load_cases",
+    validate,
+};
+
+/// The fields of a sweep analysis.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepSummary {
+    /// Lowest frequency, Hz.
+    pub freq_lo_hz: f64,
+    /// Highest frequency, Hz.
+    pub freq_hi_hz: f64,
+    /// Number of frequencies.
+    pub points: usize,
+    /// Per load case and output: the peak amplitude and its frequency.
+    pub peaks: Vec<SweepPeak>,
+}
+
+/// The largest response of one output to one load case over a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPeak {
+    /// Load case.
+    pub load_case: String,
+    /// Configuration: `nominal` or the treatments, joined by `+`.
+    pub devices: String,
+    /// Output channel.
+    pub channel: String,
+    /// Peak amplitude (SI).
+    pub peak: f64,
+    /// Where, Hz.
+    pub at_hz: f64,
+}
+
+/// The complex responses of one sweep analysis.
+///
+/// For each configuration (`nominal`, then each device set), load case and channel, the
+/// steady-state peak phasor z(ω) of the channel under the load case's harmonic forces at every
+/// frequency: the same numbers as the analysis's CSV table (`re`, `im`), unrounded.
+#[derive(Debug, Clone)]
+pub struct SweepData {
+    /// The analysis name.
+    pub analysis: String,
+    /// The frequencies, Hz, ascending.
+    pub freq_hz: Vec<f64>,
+    /// One curve per configuration, load case and channel.
+    pub curves: Vec<SweepCurve>,
+}
+
+/// One response curve of a sweep: one configuration, load case and channel.
+#[derive(Debug, Clone)]
+pub struct SweepCurve {
+    /// Configuration: `nominal` or the treatments joined by `+`.
+    pub devices: String,
+    /// Load case.
+    pub load_case: String,
+    /// Channel: a plant output, or a device's internal output `device.part.az`.
+    pub channel: String,
+    /// The channel's quantity (device internal outputs are accelerations).
+    pub quantity: Quantity,
+    /// Its direction (`x`, `y`, `z`, or `-` when unknown).
+    pub axis: String,
+    /// Whether the channel is a device's internal output rather than a plant output.
+    pub internal: bool,
+    /// Peak phasor per frequency (SI units of `quantity`), same length as `freq_hz`.
+    pub values: Vec<c64>,
+}
+
+/// Performance outputs and device internal accelerations at one frequency.
+pub(crate) type Responses = (Vec<c64>, Vec<c64>);
+
+pub(crate) fn sweep(
+    model: &Model,
+    a: &Analysis,
+    frf: &FrequencyResponse,
+    built: &Built,
+    (omegas, outputs, normalize_by): (&[f64], &[usize], Option<usize>),
+    opts: &RunOptions,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<(SweepSummary, CsvTable, SweepData), RunError> {
+    let plant = &model.plant;
+    let mut data = SweepData {
+        analysis: a.name.clone(),
+        freq_hz: omegas.iter().map(|w| w / (2.0 * PI)).collect(),
+        curves: Vec::new(),
+    };
+    let (base, sets) = configs(model, a);
+    let mut table = CsvTable::new([
+        "load_case",
+        "devices",
+        "freq_hz",
+        "channel",
+        "re",
+        "im",
+        "abs",
+    ]);
+    let mut peaks = Vec::new();
+    // With normalize_by, every other recorded output of the reference's quantity is also divided
+    // by it (the seat's acceleration over the floor's: the transmissibility of Figs. 9–12).
+    let ratio_outputs: Vec<usize> = match normalize_by {
+        Some(pos) => (0..outputs.len())
+            .filter(|&i| {
+                i != pos
+                    && plant.outputs()[outputs[i]].quantity
+                        == plant.outputs()[outputs[pos]].quantity
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    let mut all = vec![base];
+    all.extend(sets);
+    for c in &all {
+        let l = ClosedLoop::new(model, frf, &c.members, outputs).map_err(|e| loop_err(a, e))?;
+        let refs = built.refs(&c.members);
+        let label = if c.label.is_empty() {
+            "nominal".to_string()
+        } else {
+            c.label.join("+")
+        };
+        // Internal outputs of every device in the configuration (occupant body parts, beaters).
+        let internals: Vec<(usize, String)> = c
+            .members
+            .iter()
+            .flat_map(|&di| {
+                built
+                    .lti(di)
+                    .internal_outputs()
+                    .into_iter()
+                    .map(move |n| (di, format!("{}.{n}.az", model.devices[di].recipe.name)))
+            })
+            .collect();
+        for &lci in &a.load_cases {
+            let lc = &model.load_cases[lci];
+            let w = load_vector(lc, plant.n_inputs());
+            let per_freq: Vec<Result<Responses, RunError>> = {
+                let eval = |&om: &f64| -> Result<Responses, RunError> {
+                    let (z, y) = l
+                        .response(model, &refs, &w, om)
+                        .map_err(|e| loop_err(a, e))?;
+                    let mut acc = Vec::new();
+                    for &di in &c.members {
+                        if built.lti(di).internal_outputs().is_empty() {
+                            continue;
+                        }
+                        let yd = l
+                            .terminal_displacements(model, di, &y, om)
+                            .map_err(|e| loop_err(a, e))?;
+                        let x = built.lti(di).internal_motion(om, &yd).map_err(|e| {
+                            RunError::Objective {
+                                analysis: a.name.clone(),
+                                reason: format!("device '{}': {e}", model.devices[di].recipe.name),
+                            }
+                        })?;
+                        acc.extend(x.into_iter().map(|v| v * (-om * om)));
+                    }
+                    // Internal outputs relative to the reference channel (Figs. 9–12).
+                    if let Some(pos) = normalize_by {
+                        let r = z[pos];
+                        if r.norm() == 0.0 {
+                            return Err(RunError::Objective {
+                                analysis: a.name.clone(),
+                                reason: format!(
+                                    "normalize_by channel '{}' is exactly zero at {} rad/s",
+                                    plant.outputs()[outputs[pos]].name,
+                                    om
+                                ),
+                            });
+                        }
+                        let ratios: Vec<c64> = acc.iter().map(|v| v / r).collect();
+                        acc.extend(ratios);
+                        // Recorded outputs of the reference's quantity (seat to floor).
+                        acc.extend(ratio_outputs.iter().map(|&i| z[i] / r));
+                    }
+                    progress(Progress::Step { n: 1 });
+                    Ok((z, acc))
+                };
+                match opts.parallelism {
+                    Parallelism::Sequential => omegas.iter().map(eval).collect(),
+                    Parallelism::Rayon => omegas.par_iter().map(eval).collect(),
+                }
+            };
+            let reference = normalize_by.map(|pos| plant.outputs()[outputs[pos]].name.clone());
+            let names: Vec<String> = outputs
+                .iter()
+                .map(|&o| plant.outputs()[o].name.clone())
+                .chain(internals.iter().map(|(_, n)| n.clone()))
+                .chain(
+                    reference
+                        .iter()
+                        .flat_map(|r| internals.iter().map(move |(_, n)| format!("{n}/{r}"))),
+                )
+                .chain(reference.iter().flat_map(|r| {
+                    ratio_outputs
+                        .iter()
+                        .map(move |&i| format!("{}/{r}", plant.outputs()[outputs[i]].name))
+                }))
+                .collect();
+            let first = data.curves.len();
+            for (i, n) in names.iter().enumerate() {
+                let internal = i >= outputs.len();
+                let ratio = i >= outputs.len() + internals.len();
+                data.curves.push(SweepCurve {
+                    devices: label.clone(),
+                    load_case: lc.name.clone(),
+                    channel: n.clone(),
+                    quantity: if ratio {
+                        Quantity::Signal
+                    } else if internal {
+                        Quantity::Acceleration
+                    } else {
+                        plant.outputs()[outputs[i]].quantity
+                    },
+                    axis: if internal {
+                        "z".to_string()
+                    } else {
+                        model.output_axes[outputs[i]].clone()
+                    },
+                    internal,
+                    values: Vec::with_capacity(omegas.len()),
+                });
+            }
+            let mut best = vec![(0.0f64, 0.0f64); names.len()];
+            for (k, r) in per_freq.into_iter().enumerate() {
+                let (z, acc) = r?;
+                let f_hz = omegas[k] / (2.0 * PI);
+                for (i, v) in z.iter().chain(&acc).enumerate() {
+                    data.curves[first + i].values.push(*v);
+                    if v.norm() > best[i].0 {
+                        best[i] = (v.norm(), f_hz);
+                    }
+                    table.rows.push(vec![
+                        CsvCell::Text(lc.name.clone()),
+                        CsvCell::Text(label.clone()),
+                        CsvCell::Real(f_hz),
+                        CsvCell::Text(names[i].clone()),
+                        CsvCell::Real(v.re),
+                        CsvCell::Real(v.im),
+                        CsvCell::Real(v.norm()),
+                    ]);
+                }
+            }
+            for (i, n) in names.iter().enumerate() {
+                peaks.push(SweepPeak {
+                    load_case: lc.name.clone(),
+                    devices: label.clone(),
+                    channel: n.clone(),
+                    peak: best[i].0,
+                    at_hz: best[i].1,
+                });
+            }
+        }
+    }
+    Ok((
+        SweepSummary {
+            freq_lo_hz: omegas.first().copied().unwrap_or(0.0) / (2.0 * PI),
+            freq_hi_hz: omegas.last().copied().unwrap_or(0.0) / (2.0 * PI),
+            points: omegas.len(),
+            peaks,
+        },
+        table,
+        data,
+    ))
+}
+
+/// The kind's own keys, validated.
+pub(crate) fn validate(
+    cx: &KindCx<'_>,
+    a: &AnalysisSpec,
+    name: &str,
+    d: &mut Diagnostics,
+) -> Option<AnalysisKind> {
+    let KindCx {
+        spec,
+        plant,
+        structure: _,
+        loads: _,
+        load_cases: _,
+        sensors,
+        sets: _,
+        devices: _,
+    } = *cx;
+    let range = match &a.freq_hz {
+        Some(r) => {
+            let v = r.get_ref();
+            if v.len() != 2 || !v.iter().all(|x| x.is_finite() && *x >= 0.0) || v[1] <= v[0] {
+                d.at(&r.span(), format!("analysis '{name}': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got {v:?}"));
+                None
+            } else {
+                Some((v[0], v[1]))
+            }
+        }
+        None => {
+            d.at(
+                &a.kind.span(),
+                format!("analysis '{name}': a sweep needs freq_hz = [lo, hi]"),
+            );
+            None
+        }
+    };
+    let points = match &a.points {
+        Some(p) if *p.get_ref() < 2 || *p.get_ref() > 1_000_000 => {
+            d.at(
+                &p.span(),
+                format!(
+                    "analysis '{name}': points must be between 2 and 1000000, got {}",
+                    p.get_ref()
+                ),
+            );
+            None
+        }
+        Some(p) => Some(*p.get_ref() as usize),
+        None => Some(400),
+    };
+    let log = a.log.unwrap_or(true);
+    if let (Some((lo, _)), true) = (range, log)
+        && lo <= 0.0
+    {
+        d.at(
+            &a.freq_hz.as_ref().expect("range given").span(),
+            format!("analysis '{name}': a log sweep needs lo > 0"),
+        );
+    }
+    let outputs: Vec<usize> = match &a.outputs {
+        None => sensors.iter().map(|s| s.output).collect(),
+        Some(list) => list
+            .iter()
+            .filter_map(|o| {
+                let i = plant.output(o.get_ref());
+                if i.is_none() {
+                    d.at(
+                        &o.span(),
+                        format!("analysis '{name}': no plant output named '{}'", o.get_ref()),
+                    );
+                }
+                i
+            })
+            .collect(),
+    };
+    if spec.load_cases.is_empty() {
+        d.at(
+            &a.kind.span(),
+            format!("analysis '{name}': a sweep needs [[load_cases]] to drive the plant"),
+        );
+    }
+    let normalize_by = a.normalize_by.as_ref().and_then(|n| {
+        let pos = plant
+            .output(n.get_ref())
+            .and_then(|o| outputs.iter().position(|&x| x == o));
+        if pos.is_none() {
+            d.at(
+                &n.span(),
+                format!(
+                    "analysis '{name}': normalize_by '{}' must be one of the sweep's outputs",
+                    n.get_ref()
+                ),
+            );
+        }
+        pos
+    });
+    match (range, points) {
+        (Some((lo, hi)), Some(n)) => {
+            let omegas = (0..n)
+                .map(|k| {
+                    let t = k as f64 / (n - 1) as f64;
+                    let f = if log && lo > 0.0 {
+                        lo * (hi / lo).powf(t)
+                    } else {
+                        lo + (hi - lo) * t
+                    };
+                    2.0 * PI * f
+                })
+                .collect();
+            Some(AnalysisKind::Sweep {
+                omegas_rad_s: omegas,
+                outputs,
+                normalize_by,
+            })
+        }
+        _ => None,
+    }
+}

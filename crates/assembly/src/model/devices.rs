@@ -1,0 +1,344 @@
+//! Validation of `[[devices]]` and `[[device_sets]]`: presets, terminals, networks, roles.
+
+use super::*;
+use crate::devices::{DeviceRecipe, PRESETS};
+use crate::diag::Diagnostics;
+use crate::schema::{DeviceSpec, ScenarioSpec};
+use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
+use rotorvib_human::CushionConfig;
+use std::collections::HashSet;
+use toml::Spanned;
+
+pub(crate) fn parse_axis(s: &str) -> TerminalAxis {
+    match s {
+        "x" => TerminalAxis::X,
+        "y" => TerminalAxis::Y,
+        "z" => TerminalAxis::Z,
+        other => TerminalAxis::Along(other.to_string()),
+    }
+}
+
+pub(crate) fn table_numbers(
+    t: &toml::Table,
+    what: &str,
+    span: &std::ops::Range<usize>,
+    d: &mut Diagnostics,
+) -> Vec<(String, f64)> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let x = match v {
+            toml::Value::Float(f) => Some(*f),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        match x {
+            Some(x) if x.is_finite() => out.push((k.clone(), x)),
+            _ => d.at(span, format!("{what}.{k} must be a finite number, got {v}")),
+        }
+    }
+    out
+}
+
+pub(crate) fn network_of(
+    dv: &DeviceSpec,
+    labels: &[String],
+    d: &mut Diagnostics,
+) -> Option<(Vec<String>, Vec<String>, Vec<Element>)> {
+    let name = dv.name.get_ref();
+    let internal: Vec<String> = dv
+        .internal
+        .as_ref()
+        .map(|v| v.iter().map(|s| s.get_ref().clone()).collect())
+        .unwrap_or_default();
+    let all: Vec<String> = labels
+        .iter()
+        .cloned()
+        .chain(internal.iter().cloned())
+        .collect();
+    let Some(elements) = &dv.elements else {
+        d.at(
+            &dv.preset.span(),
+            format!("device '{name}': a network needs elements = [...]"),
+        );
+        return None;
+    };
+    let dof = |s: &str, span: &std::ops::Range<usize>, d: &mut Diagnostics| -> Option<usize> {
+        let i = all.iter().position(|l| l == s);
+        if i.is_none() {
+            d.at(
+                span,
+                format!(
+                    "device '{name}': no DOF named '{s}' (DOFs: {})",
+                    all.join(", ")
+                ),
+            );
+        }
+        i
+    };
+    let mut out = Vec::new();
+    for e in elements {
+        let e = e.get_ref();
+        let en = e.name.get_ref().clone();
+        let num = |v: &Option<Spanned<f64>>| v.as_ref().map(|x| *x.get_ref());
+        match e.kind.get_ref().as_str() {
+            "mass" => {
+                let (Some(dd), Some(m)) = (&e.dof, num(&e.mass_kg)) else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': a mass needs dof and mass_kg"));
+                    continue;
+                };
+                if let Some(i) = dof(dd.get_ref(), &dd.span(), d) {
+                    out.push(Element::mass(en, i, m));
+                }
+            }
+            "spring" | "damper" => {
+                let Some(b) = &e.between else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': needs between = [dof, dof|\"ground\"]"));
+                    continue;
+                };
+                let v = b.get_ref();
+                if v.len() != 2 {
+                    d.at(&b.span(), format!("device '{name}', element '{en}': between takes two DOFs"));
+                    continue;
+                }
+                let a = dof(&v[0], &b.span(), d);
+                let bb = if v[1] == "ground" { Some(None) } else { dof(&v[1], &b.span(), d).map(Some) };
+                let (Some(a), Some(bb)) = (a, bb) else { continue };
+                if e.kind.get_ref() == "spring" {
+                    let Some(k) = num(&e.stiffness_n_per_m) else {
+                        d.at(&e.kind.span(), format!("device '{name}', element '{en}': a spring needs stiffness_n_per_m"));
+                        continue;
+                    };
+                    let mut sp = SpringProps::elastic(k);
+                    if let Some(eta) = num(&e.loss_factor) {
+                        sp = sp.with_loss_factor(eta);
+                    }
+                    if let Some(c) = num(&e.damping_n_s_per_m) {
+                        sp = sp.with_viscous(c);
+                    }
+                    out.push(Element::spring(en, a, bb, sp));
+                } else {
+                    let Some(c) = num(&e.damping_n_s_per_m) else {
+                        d.at(&e.kind.span(), format!("device '{name}', element '{en}': a damper needs damping_n_s_per_m"));
+                        continue;
+                    };
+                    out.push(Element::damper(en, a, bb, c));
+                }
+            }
+            "lever" => {
+                let (Some(c), Some(m)) = (&e.coefficients, num(&e.mass_kg)) else {
+                    d.at(&e.kind.span(), format!("device '{name}', element '{en}': a lever needs mass_kg and coefficients = {{ dof = a, … }}"));
+                    continue;
+                };
+                let mut coeffs = Vec::new();
+                for (k, v) in table_numbers(c.get_ref(), "coefficients", &c.span(), d) {
+                    if let Some(i) = dof(&k, &c.span(), d) {
+                        coeffs.push((i, v));
+                    }
+                }
+                out.push(Element::constrained_mass(en, m, coeffs));
+            }
+            other => d.at(&e.kind.span(), format!("device '{name}', element '{en}': unknown kind '{other}' (mass, spring, damper, lever)")),
+        }
+    }
+    Some((labels.to_vec(), internal, out))
+}
+
+pub(crate) fn validate_devices(
+    spec: &ScenarioSpec,
+    ch: &PlantChannels,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<ScenarioDevice> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for dv in &spec.devices {
+        let span = dv.span();
+        let dv = dv.get_ref();
+        let name = dv.name.get_ref().clone();
+        if !names.insert(name.clone()) {
+            d.at(&dv.name.span(), format!("device '{name}' is defined twice"));
+        }
+        let preset = dv.preset.get_ref().clone();
+        if !PRESETS.iter().any(|p| p.0 == preset) {
+            d.at(
+                &dv.preset.span(),
+                format!(
+                    "device '{name}': unknown preset '{preset}' (one of {})",
+                    PRESETS.map(|p| p.0).join(", ")
+                ),
+            );
+            continue;
+        }
+        let axis = parse_axis(dv.axis.as_ref().map_or(
+            match preset.as_str() {
+                "msa" => "strut",
+                "hub-pendulums" => "in-plane",
+                _ => "z",
+            },
+            |a| a.get_ref().as_str(),
+        ));
+        let params = table_numbers(&dv.params, &format!("device '{name}': params"), &span, d);
+        let cushion = dv.cushion.as_ref().map(|c| {
+            let c = c.get_ref();
+            CushionConfig {
+                stiffness_n_per_m: *c.stiffness_n_per_m.get_ref(),
+                damping_n_s_per_m: *c.damping_n_s_per_m.get_ref(),
+                top_mass_kg: c.top_mass_kg.as_ref().map_or(0.5, |m| *m.get_ref()),
+            }
+        });
+        if cushion.is_some() && !matches!(preset.as_str(), "wan-schimmels" | "boileau-rakheja") {
+            d.at(
+                &dv.name.span(),
+                format!("device '{name}': a cushion belongs to an occupant preset"),
+            );
+        }
+        let mut ties = Vec::new();
+        let mut labels = Vec::new();
+        for (k, t) in dv.terminals.iter().enumerate() {
+            let t = t.get_ref();
+            labels.push(
+                t.label
+                    .as_ref()
+                    .map_or(format!("t{}", k + 1), |l| l.get_ref().clone()),
+            );
+            let mo = ch.output(t.motion.get_ref());
+            match mo {
+                None => d.at(&t.motion.span(), format!("device '{name}': no plant output named '{}'", t.motion.get_ref())),
+                Some(i) if !ch.outputs[i].quantity.is_motion() => d.at(
+                    &t.motion.span(),
+                    format!("device '{name}': output '{}' carries {}, not a motion (displacement, velocity or acceleration)", t.motion.get_ref(), ch.outputs[i].quantity),
+                ),
+                _ => {}
+            }
+            let fi = ch.input(t.force.get_ref());
+            match fi {
+                None => d.at(
+                    &t.force.span(),
+                    format!(
+                        "device '{name}': no plant input named '{}'",
+                        t.force.get_ref()
+                    ),
+                ),
+                Some(i) if !ch.inputs[i].quantity.is_load() => d.at(
+                    &t.force.span(),
+                    format!(
+                        "device '{name}': input '{}' carries {}, not a force or moment",
+                        t.force.get_ref(),
+                        ch.inputs[i].quantity
+                    ),
+                ),
+                _ => {}
+            }
+            if let (Some(a), Some(b)) = (mo, fi) {
+                ties.push((a, b));
+            }
+        }
+        let network = if preset == "network" {
+            network_of(dv, &labels, d)
+        } else {
+            None
+        };
+        let recipe = DeviceRecipe {
+            name: name.clone(),
+            preset: preset.clone(),
+            axis,
+            params,
+            cushion,
+            network,
+            ties,
+        };
+        let omega = rotor.map_or(1.0, |r| r.omega_rad_s);
+        let info = if recipe.is_periodic() {
+            recipe
+                .build_periodic(omega)
+                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
+        } else {
+            recipe
+                .build(omega)
+                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
+        };
+        match info {
+            Ok((terminals, role, added_mass_kg)) => {
+                let n = terminals.len();
+                if dv.terminals.len() != n {
+                    d.at(
+                        &dv.name.span(),
+                        format!(
+                            "device '{name}': the {preset} preset has {n} terminals ({}), {} given",
+                            terminals
+                                .iter()
+                                .map(|t| t.label.clone())
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                            dv.terminals.len()
+                        ),
+                    );
+                } else if recipe.ties.len() == n {
+                    out.push(ScenarioDevice {
+                        role,
+                        added_mass_kg,
+                        periodic: recipe.is_periodic(),
+                        recipe,
+                    });
+                }
+            }
+            Err(e) => d.at(&dv.name.span(), format!("device '{name}': {e}")),
+        }
+    }
+    out
+}
+
+pub(crate) fn validate_device_sets(
+    spec: &ScenarioSpec,
+    devices: &[ScenarioDevice],
+    d: &mut Diagnostics,
+) -> Vec<DeviceSet> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for s in &spec.device_sets {
+        let s = s.get_ref();
+        let name = s.name.get_ref().clone();
+        if !names.insert(name.clone()) {
+            d.at(
+                &s.name.span(),
+                format!("device set '{name}' is defined twice"),
+            );
+        }
+        let mut members = Vec::new();
+        for m in &s.devices {
+            match devices.iter().position(|x| x.recipe.name == *m.get_ref()) {
+                Some(i) if devices[i].role == Role::Fixture => d.at(
+                    &m.span(),
+                    format!("device set '{name}': '{}' is a fixture, present in every configuration; list treatments only", m.get_ref()),
+                ),
+                Some(i) => members.push(i),
+                None => {
+                    if !spec.devices.iter().any(|x| x.get_ref().name.get_ref() == m.get_ref()) {
+                        d.at(&m.span(), format!("device set '{name}': no device named '{}'", m.get_ref()));
+                    }
+                }
+            }
+        }
+        if members.iter().filter(|&&i| devices[i].periodic).count() > 1 {
+            d.at(
+                &s.name.span(),
+                format!(
+                    "device set '{name}': at most one periodic device (anisotropic-mva) per set"
+                ),
+            );
+        }
+        out.push(DeviceSet { name, members });
+    }
+    if spec.device_sets.is_empty() {
+        let treatments: Vec<usize> = (0..devices.len())
+            .filter(|&i| devices[i].role == Role::Treatment)
+            .collect();
+        if !treatments.is_empty() {
+            out.push(DeviceSet {
+                name: "all-treatments".into(),
+                members: treatments,
+            });
+        }
+    }
+    out
+}

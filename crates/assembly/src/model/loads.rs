@@ -1,0 +1,290 @@
+//! Validation of `[[load_cases]]`, `[[sensors]]` and the parameter cost `[objective]`.
+
+use super::*;
+use crate::diag::Diagnostics;
+use crate::schema::ScenarioSpec;
+use faer::c64;
+use rotorvib_devices::Role;
+use rotorvib_objective::Iso2631Weighting;
+use rotorvib_ss::Quantity;
+use std::collections::HashSet;
+use std::f64::consts::PI;
+
+pub(crate) fn validate_loads(
+    spec: &ScenarioSpec,
+    plant: &PlantChannels,
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<LoadCase> {
+    let mut out = Vec::new();
+    let mut names = HashSet::new();
+    for lc in &spec.load_cases {
+        let l = lc.get_ref();
+        if !names.insert(l.name.get_ref().clone()) {
+            d.at(
+                &l.name.span(),
+                format!("load case '{}' is defined twice", l.name.get_ref()),
+            );
+        }
+        let omega = match (&l.per_rev, &l.freq_hz) {
+            (Some(_), Some(f)) => {
+                d.at(
+                    &f.span(),
+                    format!(
+                        "load case '{}': give per_rev or freq_hz, not both",
+                        l.name.get_ref()
+                    ),
+                );
+                None
+            }
+            (Some(pr), None) => {
+                positive_finite(d, pr, "per_rev").and_then(|k| rotor.map(|r| k * r.omega_rad_s))
+            }
+            (None, Some(f)) => positive_finite(d, f, "freq_hz").map(|f| 2.0 * PI * f),
+            (None, None) => rotor.map(|r| r.blades as f64 * r.omega_rad_s),
+        };
+        let mut forces = Vec::new();
+        if l.forces.is_empty() {
+            d.at(
+                &lc.span(),
+                format!("load case '{}' has no forces", l.name.get_ref()),
+            );
+        }
+        for f in &l.forces {
+            let f = f.get_ref();
+            let ch = f.channel.get_ref();
+            let idx = match plant.input(ch) {
+                Some(i) => {
+                    let q = plant.inputs[i].quantity;
+                    if !q.is_load() {
+                        d.at(
+                            &f.channel.span(),
+                            format!(
+                                "load case '{}': input '{ch}' carries {q}, not a force or moment",
+                                l.name.get_ref()
+                            ),
+                        );
+                    }
+                    Some(i)
+                }
+                None => {
+                    d.at(
+                        &f.channel.span(),
+                        format!(
+                            "load case '{}': no plant input named '{ch}'",
+                            l.name.get_ref()
+                        ),
+                    );
+                    None
+                }
+            };
+            let amp = *f.amplitude.get_ref();
+            if !amp.is_finite() || amp < 0.0 {
+                d.at(
+                    &f.amplitude.span(),
+                    format!("amplitude must be finite and non-negative, got {amp}"),
+                );
+            }
+            let phase = f.phase_deg.as_ref().map_or(0.0, |p| *p.get_ref());
+            if !phase.is_finite() {
+                d.at(
+                    &f.phase_deg.as_ref().expect("finite check").span(),
+                    "phase_deg must be finite",
+                );
+            }
+            if let Some(i) = idx {
+                forces.push((i, c64::from_polar(amp, phase.to_radians())));
+            }
+        }
+        if let Some(w) = omega {
+            out.push(LoadCase {
+                name: l.name.get_ref().clone(),
+                omega_rad_s: w,
+                forces,
+            });
+        }
+    }
+    out
+}
+
+pub(crate) fn validate_sensors(
+    spec: &ScenarioSpec,
+    plant: &PlantChannels,
+    axes: &[String],
+    d: &mut Diagnostics,
+) -> Vec<Sensor> {
+    // The objective's default weighting of acceleration sensors.
+    let seated = choice(
+        spec.objective
+            .as_ref()
+            .and_then(|o| o.get_ref().iso_weighting.as_ref()),
+        "[objective] iso_weighting",
+        &[("none", false), ("seated", true)],
+        d,
+    )
+    .unwrap_or(false);
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for s in &spec.sensors {
+        let s = s.get_ref();
+        let ch = s.channel.get_ref();
+        if !seen.insert(ch.clone()) {
+            d.at(&s.channel.span(), format!("sensor '{ch}' is listed twice"));
+        }
+        let weight = match &s.weight {
+            Some(w) if !w.get_ref().is_finite() || *w.get_ref() < 0.0 => {
+                d.at(
+                    &w.span(),
+                    format!(
+                        "sensor '{ch}': weight must be finite and non-negative, got {}",
+                        w.get_ref()
+                    ),
+                );
+                1.0
+            }
+            Some(w) => *w.get_ref(),
+            None => 1.0,
+        };
+        let Some(i) = plant.output(ch) else {
+            d.at(&s.channel.span(), format!("no plant output named '{ch}'"));
+            continue;
+        };
+        let quantity = plant.outputs[i].quantity;
+        let iso_weighting = match &s.iso_weighting {
+            Some(v) => {
+                let name = v.get_ref();
+                let w = if name.eq_ignore_ascii_case("none") {
+                    None
+                } else {
+                    let found = Iso2631Weighting::ALL
+                        .into_iter()
+                        .find(|w| w.name().eq_ignore_ascii_case(name));
+                    if found.is_none() {
+                        d.at(
+                            &v.span(),
+                            format!(
+                                "sensor '{ch}': iso_weighting '{name}' is not one of Wk, Wd, Wc, We, Wj, Wf, none"
+                            ),
+                        );
+                    }
+                    found
+                };
+                let wanted = match w {
+                    Some(Iso2631Weighting::We) => Some(Quantity::AngularAcceleration),
+                    Some(_) => Some(Quantity::Acceleration),
+                    None => None,
+                };
+                if let Some(q) = wanted
+                    && q != quantity
+                {
+                    d.at(
+                        &v.span(),
+                        format!(
+                            "sensor '{ch}': ISO 2631-1 weighting {} applies to {q}, but the channel is {quantity}",
+                            w.expect("given").name()
+                        ),
+                    );
+                }
+                w
+            }
+            None if seated && quantity == Quantity::Acceleration => {
+                match axes.get(i).map(String::as_str).unwrap_or("") {
+                    "z" => Some(Iso2631Weighting::Wk),
+                    "x" | "y" => Some(Iso2631Weighting::Wd),
+                    _ => None,
+                }
+            }
+            None => None,
+        };
+        out.push(Sensor {
+            output: i,
+            weight,
+            iso_weighting,
+        });
+    }
+    if spec.sensors.is_empty() {
+        // Every output is a sensor with weight 1.
+        out = (0..plant.outputs.len())
+            .map(|i| Sensor {
+                output: i,
+                weight: 1.0,
+                iso_weighting: None,
+            })
+            .collect();
+    }
+    out
+}
+
+pub(crate) fn validate_parameter_costs(
+    spec: &ScenarioSpec,
+    devices: &[ScenarioDevice],
+    d: &mut Diagnostics,
+) -> Vec<ParameterCost> {
+    let Some(obj) = &spec.objective else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut seen = HashSet::new();
+    for c in &obj.get_ref().parameter_costs {
+        let c = c.get_ref();
+        let (dev, par) = (c.device.get_ref(), c.parameter.get_ref());
+        if !seen.insert((dev.clone(), par.clone())) {
+            d.at(
+                &c.parameter.span(),
+                format!("parameter cost '{dev}.{par}' is given twice"),
+            );
+        }
+        let (w, r) = (*c.weight.get_ref(), *c.reference.get_ref());
+        if !(w.is_finite() && w >= 0.0) {
+            d.at(
+                &c.weight.span(),
+                format!(
+                    "parameter cost '{dev}.{par}': weight must be finite and non-negative, got {w}"
+                ),
+            );
+        }
+        if !(r.is_finite() && r > 0.0) {
+            d.at(
+                &c.reference.span(),
+                format!(
+                    "parameter cost '{dev}.{par}': reference must be finite and positive, got {r}"
+                ),
+            );
+        }
+        let Some(di) = devices.iter().position(|x| x.recipe.name == *dev) else {
+            d.at(
+                &c.device.span(),
+                format!("parameter cost: no device named '{dev}'"),
+            );
+            continue;
+        };
+        if devices[di].role == Role::Fixture {
+            d.at(
+                &c.device.span(),
+                format!("parameter cost: device '{dev}' is a fixture (part of the baseline), not a treatment"),
+            );
+        }
+        if let Ok(params) = devices[di].recipe.parameters(1.0)
+            && !params.iter().any(|p| p.name == *par)
+        {
+            d.at(
+                &c.parameter.span(),
+                format!(
+                    "parameter cost: device '{dev}' has no parameter '{par}' (it has {})",
+                    params
+                        .iter()
+                        .map(|p| p.name.clone())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            );
+        }
+        out.push(ParameterCost {
+            device: di,
+            parameter: par.clone(),
+            weight: w,
+            reference: r,
+        });
+    }
+    out
+}

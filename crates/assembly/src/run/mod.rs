@@ -1,0 +1,239 @@
+//! Running a validated [`Model`]: the analyses, their summary and their tables.
+//!
+//! Nothing here writes files: [`run`] returns the summary (serialisable to the `summary.json`
+//! contract of DESIGN.md) and one table per analysis; the binary writes them atomically.
+
+use crate::loops::LoopError;
+use crate::model::{AnalysisKind, Model};
+use rotorvib_io::CsvTable;
+use rotorvib_ss::{FrequencyResponse, FrfOptions, Parallelism, SsError};
+use serde::Serialize;
+use thiserror::Error;
+
+pub use crate::analysis::harmonic::{HarmonicBalance, HarmonicRecord, SensorRecord};
+pub use crate::analysis::parameter::ParameterRecord;
+pub use crate::analysis::rpm::RpmRecord;
+pub use crate::analysis::stability::{StabilityDetail, StabilitySummary};
+pub use crate::analysis::sweep::{SweepCurve, SweepData, SweepPeak, SweepSummary};
+pub use crate::analysis::tune::{TunedValue, TuningSummary};
+use crate::analysis::*;
+
+/// A run that could not complete.
+#[derive(Debug, Error)]
+pub enum RunError {
+    /// A modes analysis failed (its message names the analysis).
+    #[error(transparent)]
+    Modes(#[from] crate::modes::ModesError),
+    /// The plant's frequency response failed (a load frequency on a pole, for instance).
+    #[error("analysis '{analysis}': {source}")]
+    Plant {
+        /// The analysis.
+        analysis: String,
+        /// The cause.
+        source: SsError,
+    },
+    /// A device loop could not be closed.
+    #[error("analysis '{analysis}': {source}")]
+    Loop {
+        /// The analysis.
+        analysis: String,
+        /// The cause.
+        source: LoopError,
+    },
+    /// The performance index could not be formed.
+    #[error("analysis '{analysis}': {reason}")]
+    Objective {
+        /// The analysis.
+        analysis: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Rotor data.
+    pub rotor: RotorSummary,
+    /// One entry per analysis, in file order.
+    pub analyses: Vec<AnalysisSummary>,
+}
+
+/// The rotor in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RotorSummary {
+    /// N_b.
+    pub blades: u32,
+    /// Ω, rad/s.
+    pub omega_rad_s: f64,
+    /// N_b·Ω/(2π), Hz.
+    pub nb_per_rev_hz: f64,
+}
+
+/// One analysis in `summary.json`: `name`, `kind`, and the fields of its kind.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalysisSummary {
+    /// The analysis name.
+    pub name: String,
+    /// Its kind.
+    pub kind: String,
+    /// The CSV table written for it.
+    pub table: String,
+    /// Harmonic: one record per load case and device set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub records: Option<Vec<HarmonicRecord>>,
+    /// Sweep: the frequency range, Hz, and the number of points.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepSummary>,
+    /// Stability: the verdict of the plant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability: Option<StabilityDetail>,
+    /// Tune and robust-tune: the optimum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<TuningSummary>,
+    /// Rpm: J and PI over the rotor-speed band.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rpm: Option<Vec<RpmRecord>>,
+    /// Modes: the first elastic frequencies of the full and reduced structure models.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes: Option<crate::modes::ModesSummary>,
+    /// Parameter: J and PI over the family's parameter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameter: Option<Vec<ParameterRecord>>,
+}
+
+/// A finished run: the summary and one table per analysis (file name, table).
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// `summary.json`.
+    pub summary: Summary,
+    /// `(file name, table)` per analysis.
+    pub tables: Vec<(String, CsvTable)>,
+    /// A terminal summary: one line per load case and device set.
+    pub lines: Vec<String>,
+    /// The complex responses of every sweep analysis, in file order (for plots and UFF files).
+    pub sweeps: Vec<SweepData>,
+}
+
+/// Progress of a run, reported to a [`run_with_progress`] observer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress<'a> {
+    /// Analysis `index` (0-based) of `count`, named `name`, starts; it has `steps` steps
+    /// (frequency evaluations for a sweep, 1 otherwise).
+    Analysis {
+        /// 0-based position in the scenario.
+        index: usize,
+        /// Number of analyses.
+        count: usize,
+        /// Its name.
+        name: &'a str,
+        /// Its steps.
+        steps: u64,
+    },
+    /// `n` steps of the current analysis are done (called from worker threads).
+    Step {
+        /// Steps done since the last report.
+        n: u64,
+    },
+}
+
+/// How a run is carried out.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Sweeps sequentially or on the rayon pool (identical numbers either way).
+    pub parallelism: Parallelism,
+}
+
+/// Runs every analysis of `model`.
+///
+/// # Errors
+/// [`RunError`] naming the analysis when the plant cannot be evaluated where asked.
+pub fn run(model_in: &Model, opts: &RunOptions) -> Result<RunOutput, RunError> {
+    run_with_progress(model_in, opts, &|_| {})
+}
+
+/// [`run`], reporting its progress to `progress` (called from worker threads during sweeps).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with_progress(
+    model_in: &Model,
+    opts: &RunOptions,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<RunOutput, RunError> {
+    // Tuning analyses write their optimum into the device recipes for the analyses after them.
+    let mut model_owned = model_in.clone();
+    let model = &mut model_owned;
+    let mut frf_opts = FrfOptions::auto();
+    frf_opts.rigid_body_threshold_rad_s = model.rigid_body_threshold_rad_s;
+    let frf = FrequencyResponse::prepare(&model.plant, &frf_opts).map_err(|e| RunError::Plant {
+        analysis: "(plant preparation)".into(),
+        source: e,
+    })?;
+    let mut built = Built::new(model)?;
+    let mut out = RunOutput {
+        summary: Summary {
+            scenario: model.name.clone(),
+            rotor: RotorSummary {
+                blades: model.rotor.blades,
+                omega_rad_s: model.rotor.omega_rad_s,
+                nb_per_rev_hz: model.rotor.nb_per_rev_hz(),
+            },
+            analyses: Vec::new(),
+        },
+        tables: Vec::new(),
+        lines: Vec::new(),
+        sweeps: Vec::new(),
+    };
+    out.lines
+        .extend(model.warnings.iter().map(|w| format!("warning: {w}")));
+    let analyses = model.analyses.clone();
+    for (index, a) in analyses.iter().enumerate() {
+        let steps = match &a.kind {
+            AnalysisKind::Sweep { omegas_rad_s, .. } => {
+                let (_, sets) = configs(model, a);
+                (omegas_rad_s.len() * a.load_cases.len() * (sets.len() + 1)) as u64
+            }
+            _ => 1,
+        };
+        progress(Progress::Analysis {
+            index,
+            count: analyses.len(),
+            name: &a.name,
+            steps,
+        });
+        let table_name = format!("{}.csv", a.name);
+        let mut summary = AnalysisSummary {
+            name: a.name.clone(),
+            kind: a.kind.name().into(),
+            table: table_name.clone(),
+            records: None,
+            sweep: None,
+            stability: None,
+            tuning: None,
+            rpm: None,
+            modes: None,
+            parameter: None,
+        };
+        let table = run_kind(
+            &mut RunCx {
+                model,
+                frf: &frf,
+                built: &mut built,
+                opts,
+                progress,
+                out: &mut out,
+            },
+            a,
+            &mut summary,
+        )?;
+        if !matches!(a.kind, AnalysisKind::Sweep { .. }) {
+            progress(Progress::Step { n: 1 });
+        }
+        out.summary.analyses.push(summary);
+        out.tables.push((table_name, table));
+    }
+    Ok(out)
+}
