@@ -1,7 +1,7 @@
 //! Interconnection in state space (python-control's `append`, `series`, `parallel`,
 //! `feedback`) and the frequency-domain closure of a frequency-dependent device loop.
 //!
-//! The closure follows the device convention of DESIGN.md: the plant's inputs are split into
+//! The closure follows the device convention (docs/theory.md): the plant's inputs are split into
 //! exogenous loads `w` and device forces `u`, its outputs into performance sensors `z` and device
 //! terminals `y`; a device returns `f_A = K(ω) y` and the plant receives `−f_A` on `u`, so
 //!
@@ -9,6 +9,7 @@
 //! y = (I + G_yu K)⁻¹ G_yw w,      z = G_zw w − G_zu K y.
 //! ```
 
+use crate::closure::{ClosureScratch, LoopCache};
 use crate::{Channel, SsError, StateSpace};
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::DenseSolveCore;
@@ -276,25 +277,6 @@ fn rcond_real(m: MatRef<'_, f64>) -> f64 {
     if r.is_finite() { r } else { 0.0 }
 }
 
-/// Reciprocal 1-norm condition number of a small complex matrix, and its inverse.
-fn rcond_complex(m: MatRef<'_, c64>) -> (f64, Mat<c64>) {
-    let n = m.nrows();
-    if n == 0 {
-        return (1.0, Mat::zeros(0, 0));
-    }
-    let inv = m.partial_piv_lu().inverse();
-    let n1 = |x: MatRef<'_, c64>| {
-        (0..n)
-            .map(|j| (0..n).map(|i| x[(i, j)].norm()).sum::<f64>())
-            .fold(0.0, f64::max)
-    };
-    let r = 1.0 / (n1(m) * n1(inv.as_ref()));
-    (if r.is_finite() { r } else { 0.0 }, inv)
-}
-
-/// Reciprocal condition below which `I + G_yu K` counts as singular.
-pub const ILL_POSED_RCOND: f64 = 1e-13;
-
 /// The four plant blocks of a device loop at one frequency.
 #[derive(Debug, Clone)]
 pub struct LoopBlocks {
@@ -335,7 +317,9 @@ impl LoopBlocks {
     }
 
     /// Closes the loop with the device matrix `k` (nu×ny) for the load vector `w` (nw):
-    /// `y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`.
+    /// `y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`, by the kernel of
+    /// [`crate::closure`] (terminal rows taken as displacement). Allocates per call: hot loops
+    /// cache a [`LoopCache`] and close with [`LoopCache::begin`].
     ///
     /// # Errors
     /// [`SsError::Incompatible`] for wrong shapes; [`SsError::IllPosedLoop`] (with
@@ -359,87 +343,12 @@ impl LoopBlocks {
             });
         }
         let wv = Mat::<c64>::from_fn(w.len(), 1, |i, _| w[i]);
-        let mut yw = Mat::<c64>::zeros(ny, 1);
-        matmul(
-            yw.as_mut(),
-            Accum::Replace,
-            self.gyw.as_ref(),
-            wv.as_ref(),
-            c64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        let mut lhs = Mat::<c64>::identity(ny, ny);
-        matmul(
-            lhs.as_mut(),
-            Accum::Add,
-            self.gyu.as_ref(),
-            k,
-            c64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        let (rcond, inv) = rcond_complex(lhs.as_ref());
-        // The loop is ill-posed when I + G_yu K nearly cancels: measured against its terms,
-        // 1 / (max(1, ‖G_yu K‖) ‖(I + G_yu K)⁻¹‖), which also catches a single channel (whose
-        // own condition number is always 1).
-        let n1 = |x: MatRef<'_, c64>, minus_identity: bool| {
-            (0..ny)
-                .map(|j| {
-                    (0..ny)
-                        .map(|i| {
-                            let d = if minus_identity && i == j { 1.0 } else { 0.0 };
-                            (x[(i, j)] - c64::new(d, 0.0)).norm()
-                        })
-                        .sum::<f64>()
-                })
-                .fold(0.0, f64::max)
-        };
-        let relative = if ny == 0 {
-            1.0
-        } else {
-            1.0 / (n1(lhs.as_ref(), true).max(1.0) * n1(inv.as_ref(), false))
-        };
-        let rcond = rcond.min(if relative.is_finite() { relative } else { 0.0 });
-        if rcond < ILL_POSED_RCOND {
-            return Err(SsError::IllPosedLoop { omega_rad_s, rcond });
-        }
-        let mut y = Mat::<c64>::zeros(ny, 1);
-        matmul(
-            y.as_mut(),
-            Accum::Replace,
-            inv.as_ref(),
-            yw.as_ref(),
-            c64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        let mut ky = Mat::<c64>::zeros(nu, 1);
-        matmul(
-            ky.as_mut(),
-            Accum::Replace,
-            k,
-            y.as_ref(),
-            c64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        let mut z = Mat::<c64>::zeros(self.gzw.nrows(), 1);
-        matmul(
-            z.as_mut(),
-            Accum::Replace,
-            self.gzw.as_ref(),
-            wv.as_ref(),
-            c64::new(1.0, 0.0),
-            Par::Seq,
-        );
-        matmul(
-            z.as_mut(),
-            Accum::Add,
-            self.gzu.as_ref(),
-            ky.as_ref(),
-            c64::new(-1.0, 0.0),
-            Par::Seq,
-        );
+        let cache = LoopCache::from_displacement_blocks(self, wv.as_ref(), omega_rad_s)?;
+        let mut scratch = ClosureScratch::for_cache(&cache);
+        let out = close_dense(&cache, &mut scratch, k)?;
         Ok(ClosedResponse {
-            z: (0..z.nrows()).map(|i| z[(i, 0)]).collect(),
-            y: (0..ny).map(|i| y[(i, 0)]).collect(),
+            z: out.z(0).to_vec(),
+            y: out.y(0).to_vec(),
         })
     }
 
@@ -452,19 +361,41 @@ impl LoopBlocks {
         k: MatRef<'_, c64>,
         omega_rad_s: f64,
     ) -> Result<Mat<c64>, SsError> {
-        let nw = self.gzw.ncols();
-        let mut t = Mat::<c64>::zeros(self.gzw.nrows(), nw);
-        let mut e = vec![c64::new(0.0, 0.0); nw];
-        for j in 0..nw {
-            e.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-            e[j] = c64::new(1.0, 0.0);
-            let r = self.close(k, &e, omega_rad_s)?;
-            for (i, zi) in r.z.iter().enumerate() {
-                t[(i, j)] = *zi;
-            }
+        let (ny, nu, nw) = (self.gyu.nrows(), self.gyu.ncols(), self.gzw.ncols());
+        if k.nrows() != nu || k.ncols() != ny {
+            return Err(SsError::Incompatible {
+                reason: format!(
+                    "loop closure: K is {}x{} (expected {nu}x{ny})",
+                    k.nrows(),
+                    k.ncols()
+                ),
+            });
         }
-        Ok(t)
+        let cache = LoopCache::from_displacement_blocks(
+            self,
+            Mat::<c64>::identity(nw, nw).as_ref(),
+            omega_rad_s,
+        )?;
+        let mut scratch = ClosureScratch::for_cache(&cache);
+        let out = close_dense(&cache, &mut scratch, k)?;
+        let nz = self.gzw.nrows();
+        Ok(Mat::from_fn(nz, nw, |i, j| out.z(j)[i]))
     }
+}
+
+/// Closes `cache` with a dense device matrix `k` (nu × ny) tied one to one to the loop channels.
+fn close_dense<'a>(
+    cache: &'a LoopCache,
+    scratch: &'a mut ClosureScratch,
+    k: MatRef<'_, c64>,
+) -> Result<crate::closure::ClosedView<'a>, SsError> {
+    let rows: Vec<usize> = (0..k.nrows()).collect();
+    let cols: Vec<usize> = (0..k.ncols()).collect();
+    let mut closing = cache.begin(scratch);
+    if k.nrows() > 0 && k.ncols() > 0 {
+        closing.add_device(k, &cols, &rows)?;
+    }
+    closing.finish()
 }
 
 /// A static gain as a state-space system with no states (channels named `u…`/`y…`).

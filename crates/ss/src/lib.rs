@@ -8,8 +8,9 @@
 //! says which; sweeps run in parallel over frequencies with identical numbers for any thread
 //! count. A frequency on a pole is an error, never `inf`.
 //!
-//! Devices are attached in the frequency domain by [`LoopBlocks::close`]
-//! (`y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`) or in state space by [`feedback`]
+//! Devices are attached in the frequency domain by the loop-closure kernel of [`closure`]
+//! ([`LoopCache`]: `y = (I + G_yu K)⁻¹ G_yw w`, `z = G_zw w − G_zu K y`, with the exact
+//! conversion of velocity and acceleration terminals and the ill-posed-loop rule) or in state space by [`feedback`]
 //! (python-control's semantics). [`poles()`], [`damp`] and [`stability`] give the modal figures and
 //! the verdict, with rigid-body poles reported apart.
 //!
@@ -20,6 +21,7 @@
 
 pub mod blocks;
 pub mod channel;
+pub mod closure;
 pub mod error;
 pub mod freqresp;
 pub mod interconnect;
@@ -34,14 +36,17 @@ pub use blocks::{
     servo_actuator, substitute_rigid_body,
 };
 pub use channel::{Channel, Quantity};
+pub use closure::{
+    ClosedView, Closing, ClosureScratch, ILL_POSED_RCOND, LoopCache, displacement_like,
+    to_displacement_like,
+};
 pub use error::SsError;
 pub use freqresp::{
     FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE, Parallelism,
     PathChoice, Pole, PrepReport,
 };
 pub use interconnect::{
-    ClosedResponse, FeedbackSign, ILL_POSED_RCOND, LoopBlocks, append, feedback, parallel, series,
-    static_gain,
+    ClosedResponse, FeedbackSign, LoopBlocks, append, feedback, parallel, series, static_gain,
 };
 pub use poles::{PoleClass, PoleInfo, Stability, damp, poles, stability};
 pub use signals::{

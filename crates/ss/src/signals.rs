@@ -49,7 +49,7 @@
 //! choice is left to the caller: the issue asks for loops to be detected and reported, and a
 //! solved loop changes the meaning of every signal in it.
 
-use crate::interconnect::ILL_POSED_RCOND;
+use crate::closure::ILL_POSED_RCOND;
 use crate::{Channel, SsError, StateSpace};
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::DenseSolveCore;
