@@ -39,6 +39,7 @@ pub mod pendulum;
 mod periodic;
 mod presets;
 mod realization;
+pub mod registry;
 
 pub use device::{Bounds, Device, Parameter, Realization, Role, Terminal, TerminalAxis};
 pub use error::DeviceError;
@@ -59,4 +60,8 @@ pub use presets::{
     Davi, DaviConfig, DenHartog, Elastomer, IsotropicMva, IsotropicMvaConfig, Live, LiveConfig,
     Msa, MsaConfig, PortLiquid, Tma, TmaConfig, davi_antiresonance_omega, davi_tuning_lever_ratio,
     davi_tuning_mass, den_hartog_optimum, msa_tuning_kb, msa_tuning_omega,
+};
+pub use registry::{
+    BuiltPreset, CushionConfig, NetworkSpec, Presence, PresetBuilder, PresetDescriptor,
+    PresetError, PresetInput, PresetParameter, PresetRole, device_presets, find_preset,
 };

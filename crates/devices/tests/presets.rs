@@ -132,10 +132,12 @@ fn davi_blocked_force_vanishes_at_eq_19_and_mass_matrix_is_symmetric() {
     assert!((mm[(1, 1)] - m * (1.0 - lambda).powi(2)).abs() < 1e-12);
     // Total momentum of a rigid translation: 1ᵀM1 = m (the lever carries the mass with it).
     assert!((mm[(0, 0)] + 2.0 * mm[(0, 1)] + mm[(1, 1)] - m).abs() < 1e-12);
-    // The paper's eq. 18 is not symmetric: its (1,0) entry m λ²(e/l − 1) ≠ its (0,1) entry −mλ².
+    // The paper's eq. 18 (entries (0,1) = −mλ², (1,0) = mλ²(e/l − 1)) is not the exact
+    // kinematics: its (1,0) entry agrees with the built device, its (0,1) entry does not.
     let paper_01 = -m * lambda * lambda;
     let paper_10 = m * lambda * lambda * (1.0 / lambda - 1.0);
-    assert!((paper_01 - paper_10).abs() > 0.1 * m);
+    assert!((mm[(1, 0)] - paper_10).abs() < 1e-12 * m);
+    assert!((mm[(0, 1)] - paper_01).abs() > 0.1 * m);
     // Floor driven, seat blocked, seat spring in parallel: F_seat = (K_sf − k_s) z_f.
     let w = davi_antiresonance_omega(m, lambda, ks).unwrap();
     assert!((w - (ks / (m * lambda * (lambda - 1.0))).sqrt()).abs() < 1e-12 * w);
@@ -682,4 +684,121 @@ fn random_networks_condense_like_a_dense_solve_on_every_scratch_path() {
             }
         }
     }
+}
+
+/// Minimal parameters for each registry preset (its required ones, plausible values).
+fn minimal(name: &str) -> Vec<(String, f64)> {
+    let v: &[(&str, f64)] = match name {
+        "msa" => &[("beater_mass_kg", 2.0), ("spring_stiffness_n_per_m", 1e5)],
+        "davi" => &[("beater_mass_kg", 1.5), ("lever_ratio", 4.0)],
+        "tma" => &[("mass_kg", 1.0), ("stiffness_n_per_m", 4e4)],
+        "live" => &[("port_liquid_mass_kg", 0.3), ("area_ratio", 12.0)],
+        "mva" => &[("mass_kg", 20.0), ("stiffness_n_per_m", 5e5)],
+        "anisotropic-mva" => &[
+            ("mass_kg", 20.0),
+            ("stiffness_x_n_per_m", 5e5),
+            ("stiffness_y_n_per_m", 6e5),
+        ],
+        "hub-pendulums" => &[
+            ("pendulums", 5.0),
+            ("bob_mass_kg", 2.0),
+            ("pivot_radius_m", 0.3),
+            ("tuned_order_per_rev", 4.0),
+        ],
+        _ => &[],
+    };
+    v.iter().map(|(k, x)| (k.to_string(), *x)).collect()
+}
+
+#[test]
+fn registry_descriptors_match_the_devices_they_build() {
+    let axis = TerminalAxis::Along("strut1".into());
+    for d in device_presets().iter().filter(|d| d.name != "network") {
+        let params = minimal(d.name);
+        let input = PresetInput::new(&params, &axis, 31.4);
+        let built = d
+            .build(&input)
+            .unwrap_or_else(|e| panic!("{}: {e}", d.name));
+        let (device_params, n_terminals) = match &built {
+            BuiltPreset::Frequency(dev) => (dev.parameters(), dev.terminals().len()),
+            BuiltPreset::Periodic(dev) => (dev.parameters(), dev.terminals().len()),
+        };
+        assert_eq!(built.as_device().is_none(), d.periodic, "{}", d.name);
+        assert_eq!(n_terminals, d.terminals.len(), "{}: terminals", d.name);
+        // The tunable parameters the device offers are exactly those the descriptor marks, with
+        // the same unit, and the given values arrive in the device.
+        let mut offered: Vec<&str> = device_params
+            .iter()
+            .filter(|p| p.tunable)
+            .map(|p| p.name.as_str())
+            .collect();
+        let mut described: Vec<&str> = d
+            .parameters
+            .iter()
+            .filter(|p| p.tunable)
+            .map(|p| p.name)
+            .collect();
+        offered.sort_unstable();
+        described.sort_unstable();
+        assert_eq!(offered, described, "{}: tunable parameters", d.name);
+        for p in device_params.iter().filter(|p| p.tunable) {
+            let desc = d.parameter(&p.name).unwrap();
+            assert_eq!(desc.unit, p.unit, "{}.{}", d.name, p.name);
+            if let Some(v) = input.get(&p.name) {
+                assert_eq!(p.value, v, "{}.{}", d.name, p.name);
+            }
+        }
+        // A missing required key, an unknown key and an out-of-range value are refused.
+        let first_required = d
+            .parameters
+            .iter()
+            .find(|p| p.presence == Presence::Required)
+            .unwrap();
+        let without: Vec<(String, f64)> = params
+            .iter()
+            .filter(|(k, _)| k != first_required.name)
+            .cloned()
+            .collect();
+        assert!(matches!(
+            d.build(&PresetInput::new(&without, &axis, 31.4)),
+            Err(PresetError::Missing { .. })
+        ));
+        let mut extra = params.clone();
+        extra.push(("no_such_key".into(), 1.0));
+        assert!(matches!(
+            d.build(&PresetInput::new(&extra, &axis, 31.4)),
+            Err(PresetError::UnknownParameter { .. })
+        ));
+        let mut negative = params.clone();
+        negative.push((first_required.name.into(), -1.0));
+        assert!(matches!(
+            d.build(&PresetInput::new(&negative, &axis, 31.4)),
+            Err(PresetError::OutOfRange { .. })
+        ));
+    }
+}
+
+#[test]
+fn hub_pendulums_take_a_length_or_an_order_not_both() {
+    let axis = TerminalAxis::Z;
+    let d = find_preset(device_presets(), "hub-pendulums").unwrap();
+    let mut both = minimal("hub-pendulums");
+    both.push(("length_m".into(), 0.02));
+    assert!(matches!(
+        d.build(&PresetInput::new(&both, &axis, 31.4)),
+        Err(PresetError::Both { .. })
+    ));
+    // The order sets L: out of plane ω = Ω√(1 + R/L), so order 4 gives R/L = 15.
+    let built = d
+        .build(&PresetInput::new(&minimal("hub-pendulums"), &axis, 31.4))
+        .unwrap();
+    let length = built
+        .as_device()
+        .unwrap()
+        .parameters()
+        .into_iter()
+        .find(|p| p.name == "length_m")
+        .unwrap()
+        .value;
+    assert!((length - 0.3 / 15.0).abs() < 1e-12, "L = {length}");
 }

@@ -24,6 +24,9 @@
 //! fore-aft or lateral motion, backrest contact, posture changes or large shocks.
 #![deny(missing_docs)]
 
+mod presets;
+pub use presets::{BOILEAU_RAKHEJA, WAN_SCHIMMELS, all_presets, occupant_presets};
+
 use faer::c64;
 use rotorvib_devices::{
     Bounds, Device, DeviceError, Element, Network, Parameter, ParameterTable, Property, Role,
@@ -198,18 +201,7 @@ pub fn boileau_rakheja() -> BodyModel {
     }
 }
 
-/// A seat cushion between the seat pan (the terminal) and the occupant: a spring–damper with
-/// the foam's moving mass lumped at its top. No default: cushion properties vary by a factor of
-/// ten between designs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CushionConfig {
-    /// Cushion stiffness under the occupant, N/m (> 0).
-    pub stiffness_n_per_m: f64,
-    /// Cushion damping, N s/m (≥ 0).
-    pub damping_n_s_per_m: f64,
-    /// Mass moving with the cushion top, kg (≥ 0).
-    pub top_mass_kg: f64,
-}
+pub use rotorvib_devices::CushionConfig;
 
 /// A seated occupant (optionally on a cushion) as a fixture device: one terminal `seat`
 /// (vertical seat-surface displacement, or the seat pan under the cushion), internal DOFs the
