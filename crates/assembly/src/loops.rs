@@ -1,16 +1,19 @@
 //! Closing device loops on the nominal plant: in the frequency domain for responses, in state
 //! space (from the devices' realizations) for closed-loop poles.
 //!
-//! Devices see terminal displacements: a plant output that measures velocity or acceleration is
-//! converted exactly, `y_d = y/(jω)^k`, so a device's `K(ω)` acts on the measured channel as
-//! `K(ω)·diag(1/(jω)^k)`. Several devices may share a plant channel (a DAVI and an occupant on
+//! Every frequency-domain closure goes through [`close_loop`], which hands the plant blocks and
+//! the devices to rotorvib-ss's loop-closure kernel: devices see terminal displacements
+//! (rotations), the kernel converting a velocity or acceleration terminal exactly and refusing an
+//! ill-posed loop. Several devices may share a plant channel (a DAVI and an occupant on
 //! the same seat): the loop uses each channel once and adds the devices' contributions.
 
 use crate::model::Model;
+use faer::MatRef;
 use faer::{Mat, c64};
 use rotorvib_devices::Device;
 use rotorvib_ss::{
-    FeedbackSign, FrequencyResponse, LoopBlocks, Quantity, SsError, StateSpace, feedback,
+    ClosureScratch, FeedbackSign, FrequencyResponse, LoopBlocks, LoopCache, Quantity, SsError,
+    StateSpace, feedback,
 };
 use thiserror::Error;
 
@@ -76,57 +79,59 @@ impl Layout {
     }
 }
 
-/// The displacement-like quantity of a motion quantity's family.
-pub(crate) fn displacement_of(q: Quantity) -> Quantity {
-    match q {
-        Quantity::Rotation | Quantity::AngularVelocity | Quantity::AngularAcceleration => {
-            Quantity::Rotation
-        }
-        _ => Quantity::Displacement,
-    }
-}
+/// Per load case, `z` (performance outputs) and `y` (terminal displacements or rotations).
+pub type CaseResponses = (Vec<Vec<c64>>, Vec<Vec<c64>>);
 
-/// `K_total(ω)` (nu × ny): each device's K scattered into the loop channels and applied to the
-/// measured quantity of each terminal channel.
+/// The closed loop of the devices `devices` on one frequency's plant blocks, for the load
+/// vectors in the columns of `loads` (nw × nc): rotorvib-ss's loop-closure kernel
+/// ([`LoopCache`]) converts each terminal channel from the quantity its plant output measures to
+/// displacement (rotation), refuses an ill-posed `I + G_yu K`, and returns per case
+/// `z = G_zw w − G_zu K y` and `y` in displacement (rotation).
 ///
 /// # Errors
-/// [`LoopError::Device`] when a device cannot be evaluated at ω.
-pub fn k_total(
+/// [`LoopError::Device`] when a device cannot be evaluated at ω; [`LoopError::Plant`] for an
+/// ill-posed loop or a terminal that is not a motion.
+pub fn close_loop(
     model: &Model,
     layout: &Layout,
+    blocks: &LoopBlocks,
     devices: &[(usize, &dyn Device)],
+    loads: MatRef<'_, c64>,
     omega_rad_s: f64,
-) -> Result<Mat<c64>, LoopError> {
-    let ny = layout.y_outputs.len();
-    let nu = layout.u_inputs.len();
-    let mut k = Mat::<c64>::zeros(nu, ny);
-    let conv: Vec<c64> = layout
+) -> Result<CaseResponses, LoopError> {
+    let terminals: Vec<Quantity> = layout
         .y_outputs
         .iter()
-        .map(|&o| {
-            let q = model.plant.outputs()[o].quantity;
-            q.conversion_factor(displacement_of(q), omega_rad_s)
+        .map(|&o| model.plant.outputs()[o].quantity)
+        .collect();
+    let cache = LoopCache::new(blocks, &terminals, loads, omega_rad_s)?;
+    let mut scratch = ClosureScratch::for_cache(&cache);
+    let kds: Vec<Mat<c64>> = layout
+        .terminals
+        .iter()
+        .map(|(di, _, _)| {
+            let dev = devices
+                .iter()
+                .find(|(i, _)| i == di)
+                .map(|(_, d)| *d)
+                .expect("every device of the layout is built");
+            dev.dynamic_stiffness(omega_rad_s)
+                .map_err(|e| LoopError::Device {
+                    device: model.devices[*di].recipe.name.clone(),
+                    reason: e.to_string(),
+                })
         })
         .collect::<Result<_, _>>()?;
-    for (di, ty, tu) in &layout.terminals {
-        let dev = devices
-            .iter()
-            .find(|(i, _)| i == di)
-            .map(|(_, d)| *d)
-            .expect("every device of the layout is built");
-        let kd = dev
-            .dynamic_stiffness(omega_rad_s)
-            .map_err(|e| LoopError::Device {
-                device: model.devices[*di].recipe.name.clone(),
-                reason: e.to_string(),
-            })?;
-        for (a, &ua) in tu.iter().enumerate() {
-            for (b, &yb) in ty.iter().enumerate() {
-                k[(ua, yb)] += kd[(a, b)] * conv[yb];
-            }
-        }
+    let mut closing = cache.begin(&mut scratch);
+    for ((_, ty, tu), kd) in layout.terminals.iter().zip(&kds) {
+        closing.add_device(kd.as_ref(), ty, tu)?;
     }
-    Ok(k)
+    let view = closing.finish()?;
+    let nc = loads.ncols();
+    Ok((
+        (0..nc).map(|c| view.z(c).to_vec()).collect(),
+        (0..nc).map(|c| view.y(c).to_vec()).collect(),
+    ))
 }
 
 /// A configuration's loop on the plant: the plant's frequency response restricted once to
@@ -177,9 +182,9 @@ impl ClosedLoop {
     ) -> Result<(Vec<c64>, Vec<c64>), LoopError> {
         let g = self.sub.eval(omega_rad_s)?;
         let blocks = LoopBlocks::split(g.as_ref(), self.nz, self.m);
-        let k = k_total(model, &self.layout, devices, omega_rad_s)?;
-        let r = blocks.close(k.as_ref(), w, omega_rad_s)?;
-        Ok((r.z, r.y))
+        let loads = MatRef::from_column_major_slice(w, w.len(), 1);
+        let (mut z, mut y) = close_loop(model, &self.layout, &blocks, devices, loads, omega_rad_s)?;
+        Ok((z.swap_remove(0), y.swap_remove(0)))
     }
 
     /// [`ClosedLoop::response`] for several load vectors at one ω: the plant is evaluated once.
@@ -195,35 +200,29 @@ impl ClosedLoop {
     ) -> Result<Vec<Vec<c64>>, LoopError> {
         let g = self.sub.eval(omega_rad_s)?;
         let blocks = LoopBlocks::split(g.as_ref(), self.nz, self.m);
-        let k = k_total(model, &self.layout, devices, omega_rad_s)?;
-        ws.iter()
-            .map(|w| Ok(blocks.close(k.as_ref(), w, omega_rad_s)?.z))
-            .collect()
+        let m = ws.first().map_or(self.m, Vec::len);
+        let loads = Mat::from_fn(m, ws.len(), |i, c| ws[c][i]);
+        let (z, _) = close_loop(
+            model,
+            &self.layout,
+            &blocks,
+            devices,
+            loads.as_ref(),
+            omega_rad_s,
+        )?;
+        Ok(z)
     }
 
-    /// Terminal displacements of device `di` from the measured loop channels `y` at ω.
-    ///
-    /// # Errors
-    /// [`LoopError::Plant`] at ω = 0 for a derivative channel.
-    pub fn terminal_displacements(
-        &self,
-        model: &Model,
-        di: usize,
-        y: &[c64],
-        omega_rad_s: f64,
-    ) -> Result<Vec<c64>, LoopError> {
+    /// Terminal displacements (rotations) of device `di` from the loop's terminal vector `y` of
+    /// [`ClosedLoop::response`] (already in displacement).
+    pub fn terminal_displacements(&self, di: usize, y: &[c64]) -> Vec<c64> {
         let (_, ty, _) = self
             .layout
             .terminals
             .iter()
             .find(|(i, _, _)| *i == di)
             .expect("the device is in the loop");
-        ty.iter()
-            .map(|&p| {
-                let q = model.plant.outputs()[self.layout.y_outputs[p]].quantity;
-                Ok(y[p] * q.conversion_factor(displacement_of(q), omega_rad_s)?)
-            })
-            .collect()
+        ty.iter().map(|&p| y[p]).collect()
     }
 }
 

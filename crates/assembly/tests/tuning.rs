@@ -187,7 +187,7 @@ fn engine_matches_independent_loop_closure() {
     // with an MSA and an occupant-like fixture sharing terminal 2.
     let omega = 2.0 * PI * 23.0;
     let plant = STRUT.blocks(&[omega]);
-    let blocks = plant.blocks()[0].clone();
+    let blocks = acceleration_to_displacement(&plant.blocks()[0], omega);
     let msa = msa_device(3.0e4, 2.0);
     let occ = occupant();
     let k_msa = msa.device.dynamic_stiffness(omega).unwrap();
@@ -291,7 +291,7 @@ fn baseline_keeps_fixtures_and_removing_treatments_gives_pi_zero() {
     })
     .unwrap();
     // J₀ with the occupant in the loop, computed independently by rotorvib-ss.
-    let blocks = STRUT.blocks(&[omega]).blocks()[0].clone();
+    let blocks = acceleration_to_displacement(&STRUT.blocks(&[omega]).blocks()[0], omega);
     let mut kocc = Mat::<c64>::zeros(2, 2);
     kocc[(1, 1)] = occupant().device.dynamic_stiffness(omega).unwrap()[(0, 0)];
     let z_occ = blocks.close(kocc.as_ref(), &w, omega).unwrap().z[0];
@@ -644,5 +644,21 @@ fn invalid_setups_are_typed_errors() {
         gyw: Mat::zeros(1, 1),
         gyu: Mat::zeros(1, 1),
     };
-    assert!(PlantBlocks::from_blocks(vec![1.0], vec![b]).is_err());
+    assert!(PlantBlocks::from_blocks(vec![1.0], vec![b], vec![Quantity::Displacement]).is_err());
+}
+
+/// The strut's terminal rows measure acceleration: as displacement they are `1/(jω)² = −1/ω²`
+/// times the acceleration rows (an independent statement of the kernel's conversion).
+fn acceleration_to_displacement(b: &LoopBlocks, omega: f64) -> LoopBlocks {
+    let f = -1.0 / (omega * omega);
+    let mut out = b.clone();
+    for i in 0..out.gyu.nrows() {
+        for j in 0..out.gyu.ncols() {
+            out.gyu[(i, j)] *= f;
+        }
+        for j in 0..out.gyw.ncols() {
+            out.gyw[(i, j)] *= f;
+        }
+    }
+    out
 }

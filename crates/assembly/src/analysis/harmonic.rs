@@ -308,10 +308,7 @@ pub(crate) fn periodic_response(
         let r = l.responses(model, &refs, &rhs, nu)?;
         let conv: Vec<c64> = ties
             .iter()
-            .map(|&(o, _)| {
-                let q = model.plant.outputs()[o].quantity;
-                q.conversion_factor(crate::loops::displacement_of(q), nu)
-            })
+            .map(|&(o, _)| rotorvib_ss::to_displacement_like(model.plant.outputs()[o].quantity, nu))
             .collect::<Result<_, _>>()?;
         Ok(PlantBlocks {
             g_zw: faer::Mat::from_fn(nz, 1, |i, _| r[0][i]),

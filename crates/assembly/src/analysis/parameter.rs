@@ -95,13 +95,17 @@ pub(crate) fn parameter_study(
                 let cols: Vec<usize> = (0..m).chain(layout.u_inputs.iter().copied()).collect();
                 let sub = faer::Mat::from_fn(rows.len(), cols.len(), |i, j| g[(rows[i], cols[j])]);
                 let blocks = LoopBlocks::split(sub.as_ref(), nz, m);
-                let k = crate::loops::k_total(model, layout, &built.refs(&c.members), om)
-                    .map_err(|e| loop_err(a, e))?;
-                let r = blocks
-                    .close(k.as_ref(), &w, om)
-                    .map_err(|e| loop_err(a, e.into()))?;
+                let (z, _) = crate::loops::close_loop(
+                    model,
+                    layout,
+                    &blocks,
+                    &built.refs(&c.members),
+                    faer::MatRef::from_column_major_slice(&w, w.len(), 1),
+                    om,
+                )
+                .map_err(|e| loop_err(a, e))?;
                 let jz = index
-                    .quadratic_form(&r.z)
+                    .quadratic_form(&z[0])
                     .map_err(|e| ferr(e.to_string()))?;
                 if ci == 0 {
                     j0 = jz;

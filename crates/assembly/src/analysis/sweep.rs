@@ -156,9 +156,7 @@ pub(crate) fn sweep(
                         if built.lti(di).internal_outputs().is_empty() {
                             continue;
                         }
-                        let yd = l
-                            .terminal_displacements(model, di, &y, om)
-                            .map_err(|e| loop_err(a, e))?;
+                        let yd = l.terminal_displacements(di, &y);
                         let x = built.lti(di).internal_motion(om, &yd).map_err(|e| {
                             RunError::Objective {
                                 analysis: a.name.clone(),

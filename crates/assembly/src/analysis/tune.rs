@@ -4,7 +4,6 @@
 use super::*;
 use crate::model::{Analysis, AnalysisKind, LoadCase, Model};
 use crate::run::*;
-use faer::c64;
 use rotorvib_io::{CsvCell, CsvTable};
 use rotorvib_objective::ParameterWeights;
 use rotorvib_objective::SensorWeights;
@@ -153,19 +152,11 @@ pub(crate) fn tune(
                 .chain(&partition.u_inputs)
                 .copied()
                 .collect();
-            let factors: Vec<c64> = partition
+            let terminals: Vec<Quantity> = partition
                 .y_outputs
                 .iter()
-                .map(|&o| {
-                    model.plant.outputs()[o]
-                        .quantity
-                        .conversion_factor(Quantity::Displacement, omega0)
-                })
-                .collect::<Result<_, _>>()
-                .map_err(|e| RunError::Plant {
-                    analysis: a.name.clone(),
-                    source: e,
-                })?;
+                .map(|&o| model.plant.outputs()[o].quantity)
+                .collect();
             let mut blocks = Vec::with_capacity(values.len());
             for &v in values {
                 let g = family
@@ -184,15 +175,13 @@ pub(crate) fn tune(
                 let sub = faer::Mat::from_fn(rows.len(), cols.len(), |i, j| {
                     g.value[0][(rows[i], cols[j])]
                 });
-                let mut b = rotorvib_ss::LoopBlocks::split(
+                blocks.push(rotorvib_ss::LoopBlocks::split(
                     sub.as_ref(),
                     partition.z_outputs.len(),
                     partition.w_inputs.len(),
-                );
-                crate::tuning::scale_terminal_rows(&mut b, &factors).map_err(terr)?;
-                blocks.push(b);
+                ));
             }
-            PlantBlocks::from_blocks(vec![omega0; values.len()], blocks).map_err(terr)?
+            PlantBlocks::from_blocks(vec![omega0; values.len()], blocks, terminals).map_err(terr)?
         }
     };
     let mut devices = Vec::new();

@@ -9,14 +9,15 @@
 //!
 //! ```text
 //! K_tot(ω; g)[u_a, y_b] += K_d(ω; g)[a, b]           (each device d scattered by its terminals)
-//! (I + G_yu K_tot) y = G_yw w                          (ny × ny complex LU, partial pivoting)
+//! (I + G_yu K_tot) y = G_yw w                          (the kernel's ny × ny complex LU)
 //! z = G_zw w − G_zu (K_tot y)
 //! J(ω) = Σ_c w_c z_cᴴ W z_c + gᵀ R g                  (PerformanceIndex::evaluate_flat)
 //! ```
 //!
-//! with `y` in terminal **displacement** (the device convention `f_A = K y`; the plant receives
-//! `f = f_H − f_A`). A plant whose terminal outputs are velocities or accelerations is converted
-//! exactly, row by row, by `(jω)^k` ([`scale_terminal_rows`]).
+//! with `y` in terminal **displacement** or rotation (the device convention `f_A = K y`; the plant
+//! receives `f = f_H − f_A`). The closure is rotorvib-ss's loop-closure kernel
+//! ([`rotorvib_ss::LoopCache`]): it converts a terminal measuring velocity, acceleration, angular
+//! velocity or angular acceleration exactly, and refuses an ill-posed `I + G_yu K` by its one rule.
 //!
 //! **Baseline.** J₀ is the same index with every [`Role::Treatment`](rotorvib_devices::Role::Treatment) removed (`K = 0` for them)
 //! and every [`Role::Fixture`](rotorvib_devices::Role::Fixture) (occupants, cushions) kept in the loop; it carries no parameter
@@ -79,14 +80,10 @@ pub enum TuningError {
     /// The search could not be set up.
     #[error("search: {0}")]
     Optimize(#[from] OptimizeError),
-    /// The loop `I + G_yu K` is numerically singular at ω.
-    #[error("the device loop is ill-posed at {omega_rad_s} rad/s (pivot ratio {pivot_ratio:e})")]
-    IllPosedLoop {
-        /// The frequency, rad/s.
-        omega_rad_s: f64,
-        /// Smallest LU pivot over the largest entry of `I + G_yu K`.
-        pivot_ratio: f64,
-    },
+    /// The device loop could not be closed: `I + G_yu K` is ill-posed at ω (the kernel's rule,
+    /// see `rotorvib_ss::closure`), or a device's ties do not fit the loop.
+    #[error("device loop: {0}")]
+    Loop(SsError),
     /// A terminal refers to a plant row or column that does not exist, or the tie lists do not
     /// match the device's terminals.
     #[error("device {device} '{name}': {reason}")]
@@ -181,51 +178,18 @@ impl LoopPartition {
     }
 }
 
-/// Multiplies row `i` of `G_yw` and `G_yu` by `factors[i]`: converts terminal outputs to
-/// displacement, e.g. `1/(jω)²` for an acceleration row (see `Quantity::conversion_factor`).
-///
-/// # Errors
-/// [`TuningError::Shape`] if `factors` has not one entry per terminal row.
-///
-/// ```
-/// use faer::{Mat, c64};
-/// use rotorvib_assembly::tuning::scale_terminal_rows;
-/// use rotorvib_ss::LoopBlocks;
-/// let one = |r, c| Mat::<c64>::from_fn(r, c, |_, _| c64::new(1.0, 0.0));
-/// let mut b = LoopBlocks { gzw: one(1, 1), gzu: one(1, 1), gyw: one(1, 1), gyu: one(1, 1) };
-/// scale_terminal_rows(&mut b, &[c64::new(-0.25, 0.0)]).unwrap(); // acceleration → displacement at ω = 2
-/// assert_eq!(b.gyu[(0, 0)], c64::new(-0.25, 0.0));
-/// ```
-pub fn scale_terminal_rows(blocks: &mut LoopBlocks, factors: &[c64]) -> Result<(), TuningError> {
-    let ny = blocks.gyu.nrows();
-    if factors.len() != ny || blocks.gyw.nrows() != ny {
-        return Err(TuningError::Shape(format!(
-            "terminal conversion: {} factors for {ny} terminal rows",
-            factors.len()
-        )));
-    }
-    for (i, &f) in factors.iter().enumerate() {
-        for j in 0..blocks.gyw.ncols() {
-            blocks.gyw[(i, j)] *= f;
-        }
-        for j in 0..blocks.gyu.ncols() {
-            blocks.gyu[(i, j)] *= f;
-        }
-    }
-    Ok(())
-}
-
-/// The loop blocks of the nominal plant at a set of frequencies, terminal rows in displacement.
+/// The loop blocks of the nominal plant at a set of frequencies, as the plant gives them, with
+/// the quantity each terminal row measures (the loop-closure kernel converts it to displacement).
 #[derive(Debug, Clone)]
 pub struct PlantBlocks {
     omegas_rad_s: Vec<f64>,
     blocks: Vec<LoopBlocks>,
+    terminals: Vec<Quantity>,
 }
 
 impl PlantBlocks {
     /// Evaluates the plant once at `omegas_rad_s` on `[z; y] × [w; u]` (the prepared `frf` is
-    /// restricted, sharing its preparation) and converts the terminal rows from the channel's
-    /// quantity to displacement at each ω.
+    /// restricted, sharing its preparation), recording the quantity of each terminal output.
     ///
     /// # Errors
     /// [`TuningError::Plant`] for a frequency on a pole, an index out of range or a terminal
@@ -266,31 +230,31 @@ impl PlantBlocks {
             .iter()
             .map(|&i| sys.outputs()[i].quantity)
             .collect();
-        let (nz, nw) = (partition.z_outputs.len(), partition.w_inputs.len());
-        let mut blocks = Vec::with_capacity(omegas_rad_s.len());
-        let mut factors = vec![c64::new(0.0, 0.0); quantities.len()];
-        for (k, &w) in omegas_rad_s.iter().enumerate() {
-            let mut b = LoopBlocks::split(grid.at(k).as_ref(), nz, nw);
-            for (f, q) in factors.iter_mut().zip(&quantities) {
-                *f = q.conversion_factor(Quantity::Displacement, w)?;
-            }
-            scale_terminal_rows(&mut b, &factors)?;
-            blocks.push(b);
+        for &q in &quantities {
+            rotorvib_ss::displacement_like(q)?;
         }
+        let (nz, nw) = (partition.z_outputs.len(), partition.w_inputs.len());
+        let blocks = (0..omegas_rad_s.len())
+            .map(|k| LoopBlocks::split(grid.at(k).as_ref(), nz, nw))
+            .collect();
         Ok(PlantBlocks {
             omegas_rad_s: omegas_rad_s.to_vec(),
             blocks,
+            terminals: quantities,
         })
     }
 
-    /// Blocks computed elsewhere (terminal rows already in displacement), one per frequency.
+    /// Blocks computed elsewhere, one per frequency, with the quantity each terminal row
+    /// measures (`terminals`, one per row of `G_yu`).
     ///
     /// # Errors
     /// [`TuningError::Shape`] for a count mismatch or blocks of inconsistent shapes;
-    /// [`TuningError::InvalidValue`] for a non-finite frequency.
+    /// [`TuningError::InvalidValue`] for a non-finite frequency; [`TuningError::Plant`] for a
+    /// terminal quantity that is not a motion.
     pub fn from_blocks(
         omegas_rad_s: Vec<f64>,
         blocks: Vec<LoopBlocks>,
+        terminals: Vec<Quantity>,
     ) -> Result<Self, TuningError> {
         if omegas_rad_s.len() != blocks.len() || blocks.is_empty() {
             return Err(TuningError::Shape(format!(
@@ -328,9 +292,19 @@ impl PlantBlocks {
                 )));
             }
         }
+        if terminals.len() != ny {
+            return Err(TuningError::Shape(format!(
+                "{} terminal quantities for {ny} terminal rows",
+                terminals.len()
+            )));
+        }
+        for &q in &terminals {
+            rotorvib_ss::displacement_like(q)?;
+        }
         Ok(PlantBlocks {
             omegas_rad_s,
             blocks,
+            terminals,
         })
     }
 
@@ -339,9 +313,14 @@ impl PlantBlocks {
         &self.omegas_rad_s
     }
 
-    /// The blocks, one per frequency.
+    /// The blocks, one per frequency, terminal rows in the quantity of [`PlantBlocks::terminals`].
     pub fn blocks(&self) -> &[LoopBlocks] {
         &self.blocks
+    }
+
+    /// The quantity each terminal row measures.
+    pub fn terminals(&self) -> &[Quantity] {
+        &self.terminals
     }
 
     fn find(&self, omega_rad_s: f64) -> Option<usize> {

@@ -8,20 +8,14 @@ use rotorvib_objective::optimize::{
     Bound, Bounds, GridSpacing, OptimizeError, minimize_scalar, multi_start,
 };
 use rotorvib_objective::{BandStatistic, PerformanceIndex, band_value, pi_percent};
-use rotorvib_ss::ILL_POSED_RCOND;
+use rotorvib_ss::{ClosureScratch, LoopCache};
 
-/// Per-frequency data of a sample, laid out for the hot loop (column-major, flat).
+/// Per-frequency data of a sample: the kernel's cached loop blocks (terminal rows converted to
+/// displacement, `G_yw w` and `G_zw w` formed once per load case).
 #[derive(Debug, Clone)]
 pub(crate) struct Sample {
     point: SamplePoint,
-    /// G_yu, ny × nu.
-    gyu: Vec<c64>,
-    /// G_zu, nz × nu.
-    gzu: Vec<c64>,
-    /// G_yw w_c, ny × cases.
-    gyw_w: Vec<c64>,
-    /// G_zw w_c, nz × cases.
-    gzw_w: Vec<c64>,
+    cache: LoopCache,
     index: Option<PerformanceIndex>,
 }
 
@@ -55,10 +49,8 @@ impl ResolvedVariable {
 #[derive(Debug, Clone)]
 pub(crate) struct Scratch {
     kd: Vec<Mat<c64>>,
-    lhs: Vec<c64>,
-    piv: Vec<usize>,
-    y: Vec<c64>,
-    ku: Vec<c64>,
+    closure: ClosureScratch,
+    /// z of every case after the last closure, nz × cases.
     z: Vec<c64>,
     sample_j: Vec<f64>,
     x: Vec<f64>,
@@ -111,10 +103,6 @@ pub struct TuningProblem {
     /// Original rotor speed of each device that has the parameter.
     rotor_speed: Vec<Option<f64>>,
     variables: Vec<ResolvedVariable>,
-    ny: usize,
-    nu: usize,
-    nz: usize,
-    n_cases: usize,
     j0: f64,
     scratch: Scratch,
 }
@@ -224,6 +212,7 @@ impl TuningProblem {
             })
             .collect();
         let n_cases = cases.len();
+        let loads = Mat::from_fn(nw, n_cases, |j, c| cases[c].load[j]);
         let mut samples = Vec::with_capacity(points.len());
         let per_sample = matches!(objective, TuningObjective::Parameter { .. });
         if per_sample && plant.blocks.len() != points.len() {
@@ -243,32 +232,15 @@ impl TuningProblem {
                         omega_rad_s: p.omega_rad_s,
                     })?
             };
-            let b = &plant.blocks[k];
-            let flat = |m: &Mat<c64>| {
-                let mut v = Vec::with_capacity(m.nrows() * m.ncols());
-                for j in 0..m.ncols() {
-                    for i in 0..m.nrows() {
-                        v.push(m[(i, j)]);
-                    }
-                }
-                v
-            };
-            let times_load = |m: &Mat<c64>| {
-                let mut v = vec![c64::new(0.0, 0.0); m.nrows() * n_cases];
-                for (c, case) in cases.iter().enumerate() {
-                    for i in 0..m.nrows() {
-                        v[c * m.nrows() + i] =
-                            (0..m.ncols()).map(|j| m[(i, j)] * case.load[j]).sum();
-                    }
-                }
-                v
-            };
+            let cache = LoopCache::new(
+                &plant.blocks[k],
+                &plant.terminals,
+                loads.as_ref(),
+                plant.omegas_rad_s[k],
+            )?;
             samples.push(Sample {
                 point: *p,
-                gyu: flat(&b.gyu),
-                gzu: flat(&b.gzu),
-                gyw_w: times_load(&b.gyw),
-                gzw_w: times_load(&b.gzw),
+                cache,
                 index: None,
             });
         }
@@ -280,10 +252,10 @@ impl TuningProblem {
                     Mat::zeros(n, n)
                 })
                 .collect(),
-            lhs: vec![c64::new(0.0, 0.0); ny * ny],
-            piv: vec![0; ny],
-            y: vec![c64::new(0.0, 0.0); ny * n_cases],
-            ku: vec![c64::new(0.0, 0.0); nu],
+            closure: samples
+                .first()
+                .map(|s| ClosureScratch::for_cache(&s.cache))
+                .unwrap_or_default(),
             z: vec![c64::new(0.0, 0.0); nz * n_cases],
             sample_j: vec![0.0; points.len()],
             x: resolved.iter().map(|v| v.start).collect(),
@@ -295,10 +267,7 @@ impl TuningProblem {
             devices,
             rotor_speed,
             variables: resolved,
-            ny,
-            nu,
-            nz,
-            n_cases,
+
             j0: 0.0,
             scratch,
         };
@@ -378,7 +347,7 @@ impl TuningProblem {
     /// # Errors
     /// [`TuningError::Shape`] for a wrong-length `x`; [`TuningError::BadVariable`] for a value
     /// outside a variable's bounds; [`TuningError::Device`] when a device rejects a value or is
-    /// singular at a sample frequency; [`TuningError::IllPosedLoop`].
+    /// singular at a sample frequency; [`TuningError::Loop`].
     pub fn evaluate(&mut self, x: &[f64]) -> Result<Evaluation, TuningError> {
         if x.len() != self.variables.len() {
             return Err(TuningError::Shape(format!(
@@ -487,18 +456,13 @@ impl TuningProblem {
         }
     }
 
-    /// Closes the loop at sample `k` for every case, writing z into the scratch.
+    /// Closes the loop at sample `k` for every case with rotorvib-ss's kernel, writing z into
+    /// the scratch.
     fn close_sample(&mut self, k: usize, treatments: bool) -> Result<(), TuningError> {
-        let (ny, nu, nz, nc) = (self.ny, self.nu, self.nz, self.n_cases);
         let s = &self.samples[k];
         let omega = s.point.omega_rad_s;
         let sc = &mut self.scratch;
-        // lhs = I + G_yu K, column-major ny × ny.
-        sc.lhs.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-        for i in 0..ny {
-            sc.lhs[i * ny + i] = c64::new(1.0, 0.0);
-        }
-        let mut any = false;
+        let mut closing = s.cache.begin(&mut sc.closure);
         for (d, dev) in self.devices.iter_mut().enumerate() {
             if !treatments && dev.device.role() == Role::Treatment {
                 continue;
@@ -519,63 +483,12 @@ impl TuningProblem {
                     name: dev.name.clone(),
                     source,
                 })?;
-            any = true;
-            let kd = &sc.kd[d];
-            for (b, &yb) in dev.terminal_rows.iter().enumerate() {
-                let col = &mut sc.lhs[yb * ny..(yb + 1) * ny];
-                for (a, &ua) in dev.force_columns.iter().enumerate() {
-                    let kab = kd[(a, b)];
-                    let g = &s.gyu[ua * ny..(ua + 1) * ny];
-                    for i in 0..ny {
-                        col[i] += g[i] * kab;
-                    }
-                }
-            }
+            closing
+                .add_device(sc.kd[d].as_ref(), &dev.terminal_rows, &dev.force_columns)
+                .map_err(TuningError::Loop)?;
         }
-        if !any {
-            sc.z.copy_from_slice(&s.gzw_w);
-            return Ok(());
-        }
-        let ratio = lu_in_place(&mut sc.lhs, ny, &mut sc.piv);
-        if ratio.is_nan() || ratio <= ILL_POSED_RCOND {
-            return Err(TuningError::IllPosedLoop {
-                omega_rad_s: omega,
-                pivot_ratio: ratio,
-            });
-        }
-        sc.y.copy_from_slice(&s.gyw_w);
-        for c in 0..nc {
-            lu_solve(&sc.lhs, ny, &sc.piv, &mut sc.y[c * ny..(c + 1) * ny]);
-        }
-        sc.z.copy_from_slice(&s.gzw_w);
-        for c in 0..nc {
-            let y = &sc.y[c * ny..(c + 1) * ny];
-            sc.ku.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-            for (d, dev) in self.devices.iter().enumerate() {
-                if !treatments && dev.device.role() == Role::Treatment {
-                    continue;
-                }
-                let kd = &sc.kd[d];
-                for (a, &ua) in dev.force_columns.iter().enumerate() {
-                    let mut acc = c64::new(0.0, 0.0);
-                    for (b, &yb) in dev.terminal_rows.iter().enumerate() {
-                        acc += kd[(a, b)] * y[yb];
-                    }
-                    sc.ku[ua] += acc;
-                }
-            }
-            let z = &mut sc.z[c * nz..(c + 1) * nz];
-            for j in 0..nu {
-                let f = sc.ku[j];
-                if f == c64::new(0.0, 0.0) {
-                    continue;
-                }
-                let g = &s.gzu[j * nz..(j + 1) * nz];
-                for i in 0..nz {
-                    z[i] -= g[i] * f;
-                }
-            }
-        }
+        let view = closing.finish().map_err(TuningError::Loop)?;
+        sc.z.copy_from_slice(view.z_all());
         Ok(())
     }
 
@@ -778,123 +691,4 @@ pub(crate) fn resolve_variable(
         start,
         scale: v.scale,
     })
-}
-
-/// In-place LU with partial pivoting of the column-major n × n matrix `a` (L unit lower, U
-/// upper, both in `a`). Returns min |U_ii| / max |a_ij| (0 for a singular matrix): a cheap
-/// singularity test, not a condition estimate.
-pub(crate) fn lu_in_place(a: &mut [c64], n: usize, piv: &mut [usize]) -> f64 {
-    let amax = a.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    if !(amax > 0.0 && amax.is_finite()) {
-        return 0.0;
-    }
-    let mut umin = f64::INFINITY;
-    for k in 0..n {
-        let mut p = k;
-        let mut best = a[k * n + k].norm_sqr();
-        for i in k + 1..n {
-            let v = a[k * n + i].norm_sqr();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        piv[k] = p;
-        if best == 0.0 {
-            return 0.0;
-        }
-        if p != k {
-            for j in 0..n {
-                a.swap(j * n + k, j * n + p);
-            }
-        }
-        let inv = c64::new(1.0, 0.0) / a[k * n + k];
-        umin = umin.min(best.sqrt());
-        for i in k + 1..n {
-            a[k * n + i] *= inv;
-        }
-        for j in k + 1..n {
-            let akj = a[j * n + k];
-            if akj == c64::new(0.0, 0.0) {
-                continue;
-            }
-            let (left, right) = a.split_at_mut(j * n);
-            let lk = &left[k * n..k * n + n];
-            let cj = &mut right[..n];
-            for i in k + 1..n {
-                cj[i] -= lk[i] * akj;
-            }
-        }
-    }
-    umin / amax
-}
-
-/// Solves with the factors of [`lu_in_place`], overwriting `b`.
-pub(crate) fn lu_solve(lu: &[c64], n: usize, piv: &[usize], b: &mut [c64]) {
-    for k in 0..n {
-        b.swap(k, piv[k]);
-    }
-    for k in 0..n {
-        let bk = b[k];
-        for i in k + 1..n {
-            b[i] -= lu[k * n + i] * bk;
-        }
-    }
-    for k in (0..n).rev() {
-        b[k] /= lu[k * n + k];
-        let bk = b[k];
-        for i in 0..k {
-            b[i] -= lu[k * n + i] * bk;
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lu_reconstructs_solution() {
-        let n = 7;
-        let a: Vec<c64> = (0..n * n)
-            .map(|t| {
-                let (i, j) = (t % n, t / n);
-                c64::new(
-                    ((i * 7 + j * 3) % 11) as f64 - 5.0,
-                    ((i + 2 * j) % 5) as f64 * 0.3,
-                )
-            })
-            .collect();
-        let x: Vec<c64> = (0..n).map(|i| c64::new(i as f64, 1.0 - i as f64)).collect();
-        let mut b = vec![c64::new(0.0, 0.0); n];
-        for j in 0..n {
-            for i in 0..n {
-                b[i] += a[j * n + i] * x[j];
-            }
-        }
-        let mut lu = a.clone();
-        let mut piv = vec![0; n];
-        assert!(lu_in_place(&mut lu, n, &mut piv) > 1e-6);
-        lu_solve(&lu, n, &piv, &mut b);
-        for i in 0..n {
-            assert!(
-                (b[i] - x[i]).norm() < 1e-12 * 10.0,
-                "{i}: {} vs {}",
-                b[i],
-                x[i]
-            );
-        }
-    }
-
-    #[test]
-    fn lu_flags_singular_matrix() {
-        // Rank one: columns proportional.
-        let n = 3;
-        let a: Vec<c64> = (0..9)
-            .map(|t| c64::new(((t % 3) + 1) as f64 * ((t / 3) + 1) as f64, 0.0))
-            .collect();
-        let mut lu = a;
-        let mut piv = vec![0; n];
-        assert!(lu_in_place(&mut lu, n, &mut piv) < ILL_POSED_RCOND);
-    }
 }
