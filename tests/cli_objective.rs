@@ -318,3 +318,190 @@ reference = 1.0
     }
     assert!(e.contains("bad.toml:"), "{e}");
 }
+
+/// A 1-DOF primary (m = 1 kg, 20 Hz, ζ = 2 %) whose one coordinate is measured six ways:
+/// displacement, velocity, acceleration, and the same as a rotation, an angular velocity and an
+/// angular acceleration, with a force and a moment input on it (the same B column). A TMA tied to
+/// any of the four derivative or rotational terminals sees the same displacement, so every
+/// analysis must give the same closed loop whichever terminal it uses.
+fn write_one_dof(dir: &Path) {
+    let m = 1.0_f64;
+    let k = m * (2.0 * std::f64::consts::PI * 20.0_f64).powi(2);
+    let c = 2.0 * 0.02 * (k * m).sqrt();
+    let mm = |rows: usize, cols: usize, v: &[f64]| {
+        let mut s = format!("%%MatrixMarket matrix array real general\n{rows} {cols}\n");
+        // Matrix Market arrays are column-major; `v` is given row by row.
+        for j in 0..cols {
+            for i in 0..rows {
+                s.push_str(&format!("{:e}\n", v[i * cols + j]));
+            }
+        }
+        s
+    };
+    let (a, b) = (-k / m, -c / m);
+    std::fs::write(dir.join("A.mtx"), mm(2, 2, &[0.0, 1.0, a, b])).unwrap();
+    std::fs::write(dir.join("B.mtx"), mm(2, 2, &[0.0, 0.0, 1.0 / m, 1.0 / m])).unwrap();
+    #[rustfmt::skip]
+    let cm = [1.0, 0.0, 0.0, 1.0, a, b, 1.0, 0.0, 0.0, 1.0, a, b];
+    std::fs::write(dir.join("C.mtx"), mm(6, 2, &cm)).unwrap();
+    #[rustfmt::skip]
+    let dm = [0.0, 0.0, 0.0, 0.0, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0, 0.0, 1.0 / m, 1.0 / m];
+    std::fs::write(dir.join("D.mtx"), mm(6, 2, &dm)).unwrap();
+}
+
+fn one_dof_scenario(dir: &Path, name: &str, motion: &str, force: &str) -> PathBuf {
+    let text = format!(
+        r#"
+name = "{name}"
+[rotor]
+blades = 5
+rpm = 300.0
+[plant]
+kind = "state-space"
+a = "A.mtx"
+b = "B.mtx"
+c = "C.mtx"
+d = "D.mtx"
+inputs = [{{ name = "f", quantity = "force" }}, {{ name = "t", quantity = "moment" }}]
+outputs = [
+    {{ name = "x.d", quantity = "displacement" }}, {{ name = "x.v", quantity = "velocity" }},
+    {{ name = "x.a", quantity = "acceleration" }}, {{ name = "x.r", quantity = "rotation" }},
+    {{ name = "x.w", quantity = "angular_velocity" }}, {{ name = "x.aa", quantity = "angular_acceleration" }},
+]
+[[load_cases]]
+name = "hub"
+forces = [{{ channel = "f", amplitude = 100.0 }}]
+[[sensors]]
+channel = "x.d"
+[[devices]]
+name = "tma"
+preset = "tma"
+terminals = [{{ motion = "{motion}", force = "{force}" }}]
+params = {{ mass_kg = 0.05, stiffness_n_per_m = 1000.0, damping_n_s_per_m = 0.5 }}
+[[device_sets]]
+name = "tma"
+devices = ["tma"]
+[[analyses]]
+name = "h0"
+kind = "harmonic"
+[[analyses]]
+name = "sweep"
+kind = "sweep"
+freq_hz = [10.0, 40.0]
+points = 31
+[[analyses]]
+name = "rpm"
+kind = "rpm"
+speed_band_percent = 5.0
+samples = 5
+[[analyses]]
+name = "tune"
+kind = "tune"
+device_set = "tma"
+tune = [{{ device = "tma", parameter = "stiffness_n_per_m", lower = 300.0, upper = 3000.0 }}]
+[[analyses]]
+name = "h1"
+kind = "harmonic"
+[[analyses]]
+name = "robust"
+kind = "robust-tune"
+device_set = "tma"
+speed_band_percent = 5.0
+samples = 5
+tune = [{{ device = "tma", parameter = "stiffness_n_per_m", lower = 300.0, upper = 3000.0 }}]
+[[analyses]]
+name = "h2"
+kind = "harmonic"
+"#
+    );
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn record_of(a: &serde_json::Value, devices: serde_json::Value) -> &serde_json::Value {
+    a["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["devices"] == devices)
+        .unwrap()
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs())
+}
+
+#[test]
+fn a_device_on_any_motion_terminal_gives_one_closed_loop_in_every_analysis() {
+    let dir = tempfile::tempdir().unwrap();
+    write_one_dof(dir.path());
+    let variants = [
+        ("rotation", "x.r", "t"),
+        ("angular-velocity", "x.w", "t"),
+        ("velocity", "x.v", "f"),
+        ("acceleration", "x.a", "f"),
+        ("angular-acceleration", "x.aa", "t"),
+    ];
+    let mut figures: Vec<(String, Vec<f64>)> = Vec::new();
+    for (name, motion, force) in variants {
+        let p = one_dof_scenario(dir.path(), name, motion, force);
+        let s = run(&p, &dir.path().join(format!("out-{name}")));
+        let with = serde_json::json!(["tma"]);
+        let h0 = record_of(analysis(&s, "h0"), with.clone())["j"]
+            .as_f64()
+            .unwrap();
+        let nominal = record_of(analysis(&s, "h0"), with.clone())["j0"]
+            .as_f64()
+            .unwrap();
+        // The absorber changes the response: the loop is really closed.
+        assert!(!close(h0, nominal, 1e-3), "{name}: {h0} vs {nominal}");
+        let tune = &analysis(&s, "tune")["tuning"];
+        let (j_tune, k_tune) = (
+            tune["j"].as_f64().unwrap(),
+            tune["parameters"][0]["value"].as_f64().unwrap(),
+        );
+        let h1 = record_of(analysis(&s, "h1"), with.clone())["j"]
+            .as_f64()
+            .unwrap();
+        // The tuner's J at its optimum is the J the harmonic analysis recomputes there.
+        assert!(
+            close(j_tune, h1, 1e-8),
+            "{name}: tune J {j_tune}, harmonic J {h1}"
+        );
+        let robust = &analysis(&s, "robust")["tuning"];
+        let h2 = record_of(analysis(&s, "h2"), with.clone())["j"]
+            .as_f64()
+            .unwrap();
+        let rpm: Vec<f64> = analysis(&s, "rpm")["rpm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["j"].as_f64().unwrap())
+            .collect();
+        // Five speeds, nominal and with the absorber.
+        assert_eq!(rpm.len(), 10, "{name}");
+        let peaks: Vec<f64> = analysis(&s, "sweep")["sweep"]["peaks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["peak"].as_f64().unwrap())
+            .collect();
+        assert!(!peaks.is_empty(), "{name}");
+        let mut v = vec![h0, j_tune, k_tune, h1, robust["j"].as_f64().unwrap(), h2];
+        v.extend(rpm);
+        v.extend(peaks);
+        figures.push((name.to_string(), v));
+    }
+    let (first, reference) = &figures[0];
+    for (name, v) in &figures[1..] {
+        assert_eq!(v.len(), reference.len(), "{name} vs {first}");
+        for (i, (a, b)) in v.iter().zip(reference).enumerate() {
+            // Conversions differ in rounding only; the tuned optimum in a little more.
+            assert!(
+                close(*a, *b, 1e-7),
+                "{name} vs {first}, figure {i}: {a} vs {b}"
+            );
+        }
+    }
+}

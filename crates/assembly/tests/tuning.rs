@@ -662,3 +662,106 @@ fn acceleration_to_displacement(b: &LoopBlocks, omega: f64) -> LoopBlocks {
     }
     out
 }
+
+/// A constant dynamic stiffness on one terminal: a test device for loops the physics would not
+/// build on purpose.
+#[derive(Debug)]
+struct ConstantStiffness {
+    k: c64,
+    terminals: Vec<Terminal>,
+}
+
+impl rotorvib_devices::Device for ConstantStiffness {
+    fn dynamic_stiffness_into(
+        &self,
+        _omega_rad_s: f64,
+        mut out: faer::MatMut<'_, c64>,
+    ) -> Result<(), DeviceError> {
+        out[(0, 0)] = self.k;
+        Ok(())
+    }
+    fn terminals(&self) -> &[Terminal] {
+        &self.terminals
+    }
+    fn parameters(&self) -> Vec<rotorvib_devices::Parameter> {
+        Vec::new()
+    }
+    fn set_parameter(&mut self, name: &str, _value: f64) -> Result<(), DeviceError> {
+        Err(DeviceError::UnknownParameter {
+            name: name.to_string(),
+            known: String::new(),
+        })
+    }
+    fn added_mass_kg(&self) -> f64 {
+        0.0
+    }
+    fn role(&self) -> Role {
+        Role::Treatment
+    }
+}
+
+#[test]
+fn the_tuner_refuses_a_single_channel_loop_that_cancels() {
+    // G = 1/4 on every block at ω = 12 rad/s and K = −4(1 + ε): 1 + G_yu K = −ε, a loop whose
+    // own condition number is 1 but which cancels to rounding. The tuner closes it with
+    // rotorvib-ss's kernel and must refuse it as that kernel does.
+    let omega = 12.0;
+    let g = |_, _| c64::new(0.25, 0.0);
+    let blocks = LoopBlocks {
+        gzw: Mat::from_fn(1, 1, g),
+        gzu: Mat::from_fn(1, 1, g),
+        gyw: Mat::from_fn(1, 1, g),
+        gyu: Mat::from_fn(1, 1, g),
+    };
+    let problem = |k: c64| {
+        TuningProblem::new(TuningSetup {
+            plant: PlantBlocks::from_blocks(
+                vec![omega],
+                vec![blocks.clone()],
+                vec![Quantity::Displacement],
+            )
+            .unwrap(),
+            objective: TuningObjective::SingleFrequency { omega_rad_s: omega },
+            cases: vec![LoadCase {
+                name: "w".into(),
+                weight: 1.0,
+                load: vec![c64::new(1.0, 0.0)],
+            }],
+            devices: vec![AttachedDevice {
+                name: "k".into(),
+                device: Box::new(ConstantStiffness {
+                    k,
+                    terminals: vec![Terminal::new("a", TerminalAxis::Z)],
+                }),
+                terminal_rows: vec![0],
+                force_columns: vec![0],
+            }],
+            sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
+            sensor_filters: Vec::new(),
+            parameter_weights: ParameterWeights::zero(0),
+            variables: vec![],
+        })
+        .unwrap()
+    };
+    let mut cancelling = problem(c64::new(-4.0 * (1.0 + f64::EPSILON), 0.0));
+    match cancelling.evaluate(&[]) {
+        Err(TuningError::Loop(rotorvib_ss::SsError::IllPosedLoop { omega_rad_s, rcond })) => {
+            assert_eq!(omega_rad_s, omega);
+            assert!(rcond < rotorvib_ss::ILL_POSED_RCOND, "rcond {rcond}");
+        }
+        other => panic!("expected an ill-posed loop, got {other:?}"),
+    }
+    // A loop 1e-6 from cancelling is valid: z = G w − G K y with y = G w/(1 + G K).
+    let k = c64::new(-4.0 * (1.0 - 1e-6), 0.0);
+    let mut near = problem(k);
+    let e = near.evaluate(&[]).unwrap();
+    let gw = c64::new(0.25, 0.0);
+    let y = gw / (c64::new(1.0, 0.0) + gw * k);
+    let z = gw - gw * k * y;
+    assert!(
+        (e.j - z.norm_sqr()).abs() <= 1e-6 * z.norm_sqr(),
+        "{} vs {}",
+        e.j,
+        z.norm_sqr()
+    );
+}
