@@ -46,21 +46,26 @@ pub struct CheckArgs {
 fn load(path: &Path) -> Result<Model> {
     let text =
         fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    load_scenario(path, &text).map_err(|e| anyhow::anyhow!("{e}"))
+    Ok(load_scenario(path, &text)?)
+}
+
+/// `n` with its noun in the singular or the plural: "1 load case", "2 load cases".
+fn counted(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// `rotorvib check`.
 pub fn check(args: &CheckArgs) -> Result<()> {
     let model = load(&args.scenario)?;
     println!(
-        "{}: ok — plant {} states, {} inputs, {} outputs; {} load cases, {} sensors, {} analyses; N_b/rev = {:.3} Hz",
+        "{}: ok — plant {}, {}, {}; {}, {}, {}; N_b/rev = {:.3} Hz",
         args.scenario.display(),
-        model.plant.n_states(),
-        model.plant.n_inputs(),
-        model.plant.n_outputs(),
-        model.load_cases.len(),
-        model.sensors.len(),
-        model.analyses.len(),
+        counted(model.plant.n_states(), "state", "states"),
+        counted(model.plant.n_inputs(), "input", "inputs"),
+        counted(model.plant.n_outputs(), "output", "outputs"),
+        counted(model.load_cases.len(), "load case", "load cases"),
+        counted(model.sensors.len(), "sensor", "sensors"),
+        counted(model.analyses.len(), "analysis", "analyses"),
         model.rotor.nb_per_rev_hz()
     );
     Ok(())
@@ -241,11 +246,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
         model.plant.n_states()
     );
     println!(
-        "wrote {} ({} tables, {} plots, {} UFF files) in {:.2} s",
+        "wrote {} ({}, {}, {}) in {:.2} s",
         dest.display(),
-        output.tables.len(),
-        plots.len(),
-        output.sweeps.len(),
+        counted(output.tables.len(), "table", "tables"),
+        counted(plots.len(), "plot", "plots"),
+        counted(output.sweeps.len(), "UFF file", "UFF files"),
         t0.elapsed().as_secs_f64()
     );
     // The summary table last, so that a terminal ends with it.
