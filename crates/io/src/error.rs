@@ -220,6 +220,35 @@ pub enum ParseErrorKind {
          save it with `save(file, '-v7')` in MATLAB or with `scipy.io.savemat` in Python"
     )]
     MatV4,
+    /// A text file that starts with a UTF-8 byte-order mark.
+    #[error(
+        "the file starts with a UTF-8 byte-order mark (bytes EF BB BF at byte 0): save it as \
+         UTF-8 without a byte-order mark"
+    )]
+    ByteOrderMark,
+    /// A text file in UTF-16 (it starts with a UTF-16 byte-order mark).
+    #[error(
+        "the file is UTF-16 (it starts with the byte-order mark FF FE or FE FF): save it as UTF-8"
+    )]
+    Utf16,
+    /// A byte that is not part of valid UTF-8.
+    #[error("byte {byte} (0x{value:02X}) is not valid UTF-8: save the file as UTF-8")]
+    NotUtf8 {
+        /// The byte offset in the file (0-based).
+        byte: u64,
+        /// The byte found there.
+        value: u8,
+    },
+    /// A size declared by a file that the memory budget does not allow.
+    #[error("{what} would take {bytes} bytes, more than the memory budget of {budget} bytes")]
+    OverBudget {
+        /// What the declared size is for (`decompressed data`, ...).
+        what: &'static str,
+        /// The bytes the declared size needs.
+        bytes: u64,
+        /// The budget, [`crate::MEMORY_BUDGET`].
+        budget: u64,
+    },
     /// A zlib stream (a MAT-file's miCOMPRESSED element) that does not decompress.
     #[error("corrupt compressed data: {reason}")]
     BadCompressed {

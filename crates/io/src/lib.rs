@@ -38,7 +38,11 @@
 //!
 //! # When not to use it
 //!
-//! The readers load a whole file into memory. For matrices too large for that, or for MATLAB
+//! The readers load a whole file into memory, and only a regular file (a device such as
+//! `/dev/zero` or a named pipe is refused before any byte is read) of at most
+//! [`MEMORY_BUDGET`] bytes; a size a file declares is checked against its length and that
+//! budget before anything is allocated. Text files must be UTF-8 without a byte-order mark
+//! (an error names the line and byte otherwise). For matrices too large for that, or for MATLAB
 //! v7.3 (HDF5) `.mat` files, use another tool to convert them first. The dense readers
 //! ([`read_matrix_market`], [`read_op4`]) build an n × m matrix: use the sparse ones for large
 //! NASTRAN K and M.
@@ -60,7 +64,7 @@ pub use faer::c64;
 pub use mat::{
     MatClass, MatKind, MatValue, MatVariable, parse_mat, read_mat, read_mat_matrix, write_mat,
 };
-pub use matrix::{DENSE_LIMIT, Matrix, Scalar, SparseMatrix, Triplets};
+pub use matrix::{DENSE_LIMIT, MEMORY_BUDGET, Matrix, Scalar, SparseMatrix, Triplets};
 pub use mm::{
     MatrixMarket, MmField, MmFormat, MmHeader, MmSymmetry, format_matrix_market,
     format_matrix_market_sparse, parse_matrix_market, read_matrix_market, read_matrix_market_full,
@@ -71,6 +75,7 @@ pub use op4::{
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
 pub use table::{CsvCell, CsvTable, write_csv};
+pub use text::{read_bytes, read_text, text_from_bytes};
 pub use uff::{
     FunctionType, Uff58Axis, Uff58Record, UffDirection, format_uff58, parse_uff58, read_uff58,
     write_uff58,

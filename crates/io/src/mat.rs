@@ -1275,6 +1275,17 @@ fn inflate(file: &Src<'_>, pos: usize, compressed: &[u8]) -> Result<Vec<u8>> {
     } else {
         word(&tag[4..]) as usize
     };
+    if 8 + n as u64 > crate::MEMORY_BUDGET as u64 {
+        return Err(file.err(
+            pos,
+            None,
+            ParseErrorKind::OverBudget {
+                what: "the decompressed element",
+                bytes: 8 + n as u64,
+                budget: crate::MEMORY_BUDGET as u64,
+            },
+        ));
+    }
     let mut data = tag.to_vec();
     // The capacity grows with the data actually decompressed, not with a declared size.
     (&mut d)

@@ -2,10 +2,16 @@
 
 use faer::{Mat, c64};
 
-/// The largest number of entries (rows × columns) the dense readers build: 2²⁸, i.e. 2 GiB of
-/// `f64`. Larger matrices (a NASTRAN K of a full airframe) must be read with the sparse readers,
-/// and a corrupt size line cannot make a dense reader exhaust memory.
-pub const DENSE_LIMIT: usize = 1 << 28;
+/// The most bytes a reader may hold for one file's data: 2³⁰ (1 GiB). A file longer than this is
+/// not read, a size a file declares (a MAT-file's compressed element) is checked against it
+/// before anything is allocated, and [`DENSE_LIMIT`] derives from it.
+pub const MEMORY_BUDGET: usize = 1 << 30;
+
+/// The largest number of entries (rows × columns) the dense readers build: 2²⁵ (33 554 432,
+/// e.g. 5792 × 5792), i.e. 256 MiB of `f64` or 512 MiB of complex values, half of
+/// [`MEMORY_BUDGET`]. Larger matrices (a NASTRAN K of a full airframe) must be read with the
+/// sparse readers, and a size line of a few bytes cannot make a dense reader exhaust memory.
+pub const DENSE_LIMIT: usize = MEMORY_BUDGET / 32;
 
 /// A sparse matrix made dense, refused beyond [`DENSE_LIMIT`] entries.
 pub(crate) fn dense_checked(
