@@ -440,7 +440,12 @@ fn a_failed_run_leaves_nothing_and_foreign_folders_are_not_touched() {
         &out.to_string_lossy(),
         "--force",
     ]);
-    assert!(out.join("summary.json").is_file() && !out.join("notes.txt").exists());
+    // --force writes into the folder but removes nothing the program did not write.
+    assert!(out.join("summary.json").is_file());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
     // A run that fails during the analyses (a sweep through ω = 0, the rigid-body pole) leaves
     // the previous results as they were and no temporary folder.
     let before = std::fs::read_to_string(out.join("summary.json")).unwrap();

@@ -472,7 +472,7 @@ fn cb_input_errors_name_the_file_line_or_argument_and_write_nothing() {
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("precious.txt"), "keep").unwrap();
     let e = fails(&cb_args(&k, &m, &out, &["--modes", "1"]));
-    assert!(e.contains("not written by `rotorvib cb`"), "{e}");
+    assert!(e.contains("not a rotorvib result folder"), "{e}");
     assert_eq!(
         std::fs::read_to_string(out.join("precious.txt")).unwrap(),
         "keep"

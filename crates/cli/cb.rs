@@ -1,7 +1,8 @@
 //! `rotorvib cb`: Craig–Bampton reduction of K and M given as Matrix Market or OP4 files.
 //!
-//! Everything is read and reduced before anything is written; the outputs are written into a
-//! temporary folder beside `--out` and renamed into place only when all of them are complete.
+//! Everything is read and reduced before anything is written; the outputs are written by the
+//! result writer of `rotorvib-results` into a temporary folder beside `--out` and put in place
+//! only when all of them are complete (a folder not written by rotorvib is never touched).
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
@@ -12,13 +13,10 @@ use rotorvib_cms::{
     parse_boundary,
 };
 use rotorvib_io::{CsvCell, CsvTable, Matrix, MmSymmetry, format_matrix_market};
+use rotorvib_results::{ResultWriter, WriteOptions};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
-
-/// The marker file that identifies a folder written by `rotorvib cb` (only such a folder, or an
-/// empty one, is replaced).
-const MARKER: &str = ".rotorvib-cb";
 
 /// Format of the check report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -131,91 +129,35 @@ fn read_nodes(path: &Path) -> Result<Vec<Node>> {
 }
 
 /// Fails early when `out` exists and is neither empty nor a folder written by `rotorvib cb`.
-fn check_destination(out: &Path) -> Result<()> {
-    if !out.exists() {
-        return Ok(());
-    }
-    if !out.is_dir() {
-        bail!("--out {}: exists and is not a folder", out.display());
-    }
-    let empty = fs::read_dir(out)
-        .with_context(|| format!("cannot read {}", out.display()))?
-        .next()
-        .is_none();
-    if !empty && !out.join(MARKER).is_file() {
-        bail!(
-            "--out {}: the folder exists and was not written by `rotorvib cb`: it is left untouched (choose another folder)",
-            out.display()
-        );
-    }
-    Ok(())
-}
-
-/// A temporary folder removed on drop unless it was moved into place.
-struct TempDir {
-    path: PathBuf,
-    done: bool,
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = fs::remove_dir_all(&self.path);
+/// How `cb` writes its folder: the result writer's rules (a folder written by rotorvib, an
+/// empty folder or a new one; the inputs outside it).
+fn write_options(args: &CbArgs) -> WriteOptions {
+    let mut inputs = vec![args.dof_map.clone()];
+    inputs.extend(args.nodes.clone());
+    for spec in [&args.k, &args.m] {
+        // `FILE` or `FILE:NAME` (a matrix of a multi-matrix file).
+        inputs.push(PathBuf::from(spec));
+        if let Some((file, _)) = spec.rsplit_once(':') {
+            inputs.push(PathBuf::from(file));
         }
     }
-}
-
-fn sibling(out: &Path, tag: &str) -> Result<PathBuf> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = out
-        .file_name()
-        .with_context(|| format!("--out {}: not a folder name", out.display()))?
-        .to_string_lossy()
-        .into_owned();
-    Ok(parent.join(format!(".{name}.rotorvib-{tag}-{}", std::process::id())))
-}
-
-/// Writes every file into a temporary sibling of `out`, then moves it into place.
-fn write_folder(out: &Path, files: &[(String, String)]) -> Result<()> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
-    let mut tmp = TempDir {
-        path: sibling(out, "tmp")?,
-        done: false,
-    };
-    if tmp.path.exists() {
-        fs::remove_dir_all(&tmp.path)
-            .with_context(|| format!("cannot remove the stale {}", tmp.path.display()))?;
+    WriteOptions {
+        force: false,
+        inputs,
+        title: format!("rotorvib {} cb reduction", env!("CARGO_PKG_VERSION")),
     }
-    fs::create_dir(&tmp.path).with_context(|| format!("cannot create {}", tmp.path.display()))?;
+}
+
+/// Writes every file into a temporary folder beside `out`, then puts them in place.
+fn write_folder(args: &CbArgs, files: &[(String, String)]) -> Result<()> {
+    let out = &args.out;
+    let mut w = ResultWriter::begin(out, write_options(args), &|| {
+        eprintln!("waiting: another rotorvib run is writing {}", out.display())
+    })?;
     for (name, text) in files {
-        let p = tmp.path.join(name);
-        fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))?;
+        w.write(name, text.as_bytes())?;
     }
-    fs::write(tmp.path.join(MARKER), "written by rotorvib cb\n")
-        .with_context(|| format!("cannot write {}", tmp.path.join(MARKER).display()))?;
-    check_destination(out)?;
-    if out.exists() {
-        let old = sibling(out, "old")?;
-        fs::rename(out, &old)
-            .with_context(|| format!("cannot move the previous {} aside", out.display()))?;
-        if let Err(e) = fs::rename(&tmp.path, out) {
-            let _ = fs::rename(&old, out);
-            return Err(e)
-                .with_context(|| format!("cannot move the results into {}", out.display()));
-        }
-        let _ = fs::remove_dir_all(&old);
-    } else {
-        fs::rename(&tmp.path, out)
-            .with_context(|| format!("cannot move the results into {}", out.display()))?;
-    }
-    tmp.done = true;
+    w.commit()?;
     Ok(())
 }
 
@@ -380,7 +322,7 @@ fn check_text(cb: &CbResult, args: &CbArgs) -> String {
 /// that does not hold the interior, more modes than the interior has), or an output folder
 /// that cannot be written or is not ours; nothing is written then.
 pub fn run(args: &CbArgs) -> Result<()> {
-    check_destination(&args.out)?;
+    ResultWriter::precheck(&args.out, &write_options(args))?;
     let modes = match (args.modes, args.cutoff_hz) {
         (Some(n), None) => ModeSelection::Count(n),
         (None, Some(f)) if f.is_finite() && f > 0.0 => ModeSelection::CutoffHz(f),
@@ -490,9 +432,9 @@ pub fn run(args: &CbArgs) -> Result<()> {
             files.push(("check.csv".into(), t.to_csv_string(&p("check.csv"))?));
         }
     }
-    write_folder(&args.out, &files)?;
-    println!(
-        "reduced {} dofs to {} ({} boundary, {} modes up to {:.6} Hz, {} residual vectors); wrote {}",
+    write_folder(args, &files)?;
+    crate::output::print(&format!(
+        "reduced {} dofs to {} ({} boundary, {} modes up to {:.6} Hz, {} residual vectors); wrote {}\n",
         cb.full_coords.len(),
         cb.reduced.n_coords(),
         cfg.boundary.len(),
@@ -503,6 +445,5 @@ pub fn run(args: &CbArgs) -> Result<()> {
             .unwrap_or(0.0),
         cb.residual_freq_hz.len(),
         args.out.display()
-    );
-    Ok(())
+    ))
 }

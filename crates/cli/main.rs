@@ -2,8 +2,10 @@
 //!
 //! Only this binary prints, exits and parses arguments; the library crates return data and typed
 //! errors. Every command validates its whole input before it writes anything, and writes its
-//! outputs through a temporary file that is renamed into place only on success; an interrupt
-//! (Ctrl-C) removes the temporaries and exits with status 130.
+//! outputs through a temporary file or folder that is put in place only on success (the result
+//! writer of `rotorvib-results`); a termination signal (Ctrl-C, SIGTERM, SIGHUP) removes the
+//! temporaries and exits with status 130; standard output closed by its reader ends the command
+//! quietly with status 0.
 
 mod cb;
 mod frf;
@@ -30,7 +32,8 @@ enum Command {
     Cb(cb::CbArgs),
     /// Normal modes of a TOML structure, full and Craig–Bampton reduced (convergence table).
     Modes(modes::ModesArgs),
-    /// Run a TOML scenario and write its results (summary.json, one CSV per analysis).
+    /// Run a TOML scenario (default: the embedded generic 5-blade helicopter) and write its
+    /// results (summary.json, one CSV per analysis, plots, UFF files).
     Run(run::RunArgs),
     /// Validate a TOML scenario without running it.
     Check(run::CheckArgs),
@@ -40,8 +43,8 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Ctrl-C removes the temporary outputs and leaves earlier results as they were (output.rs).
-    if let Err(e) = output::install_interrupt_handler() {
+    // A signal removes the temporary outputs and leaves earlier results as they were (output.rs).
+    if let Err(e) = output::install_signal_handler() {
         eprintln!("warning: {e:#}; an interrupt may leave temporary files behind");
     }
     let result = match cli.command {
@@ -52,10 +55,25 @@ fn main() -> ExitCode {
         Command::Check(args) => run::check(&args),
         Command::List => run::list(),
     };
+    let interrupted = ExitCode::from(output::INTERRUPTED_STATUS as u8);
     match result {
+        Ok(()) if rotorvib_results::is_cancelled() => {
+            eprintln!("error: interrupted after the command had written its outputs");
+            interrupted
+        }
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<output::ClosedPipe>().is_some() => ExitCode::SUCCESS,
+        Err(e)
+            if matches!(
+                e.downcast_ref::<rotorvib_results::Error>(),
+                Some(rotorvib_results::Error::Cancelled)
+            ) =>
+        {
+            eprintln!("error: interrupted; no output written, earlier results left as they were");
+            interrupted
+        }
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", output::message(&e));
             ExitCode::FAILURE
         }
     }

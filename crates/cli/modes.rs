@@ -73,8 +73,8 @@ pub fn run(args: &ModesArgs) -> Result<()> {
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     f.commit()?;
     let n_full = rows.iter().filter(|r| r.model == "full").count();
-    println!(
-        "{}: {n_full} modes of the full model{}; wrote {}",
+    crate::output::print(&format!(
+        "{}: {n_full} modes of the full model{}; wrote {}\n",
         model.name,
         if counts.is_empty() {
             String::new()
@@ -86,6 +86,5 @@ pub fn run(args: &ModesArgs) -> Result<()> {
             )
         },
         args.out.display()
-    );
-    Ok(())
+    ))
 }

@@ -1,180 +1,135 @@
-//! Writing outputs so that a failed or interrupted command leaves nothing behind.
+//! What the binary adds to the result writer of `rotorvib-results`: the signal handler, the
+//! exit statuses, standard output that a closed pipe ends quietly, the `--threads` rule and
+//! the error message.
 //!
-//! Every temporary output (a file written beside its destination, a result folder being
-//! filled) is registered in [`PENDING`] while it exists. An interrupt (Ctrl-C: SIGINT on unix,
-//! the console control event on Windows) runs [`on_interrupt`] on the handler's thread: it
-//! removes the registered temporaries, puts back previous results that were moved aside, and
-//! exits with status 130. Renames that must not be split (moving the previous results aside
-//! and the new ones into place) run under the same lock, so an interrupt sees either the old
-//! state or the new one.
+//! Every termination signal (SIGINT from Ctrl-C, SIGTERM, SIGHUP; the console control events on
+//! Windows) runs [`on_signal`] on the handler's thread: it requests cancellation from the writer.
+//! A result writer that is active reports it ([`rotorvib_results::Error::Cancelled`]) at its
+//! next file after removing its temporary folder, and `main` exits with status 130; when none
+//! is active (the command is still computing, or writes one file), the handler removes the
+//! registered temporaries itself and exits with status 130.
 
-use anyhow::{Context, Result};
-use std::fs;
+use anyhow::{Result, bail};
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
+
+/// A file written by a temporary name and renamed into place ([`rotorvib_results::AtomicFile`]),
+/// with the binary's error type.
+#[derive(Debug)]
+pub struct AtomicFile(rotorvib_results::AtomicFile);
+
+impl AtomicFile {
+    /// Creates the temporary file beside `dest`.
+    pub fn create(dest: &std::path::Path) -> Result<Self> {
+        Ok(AtomicFile(rotorvib_results::AtomicFile::create(dest)?))
+    }
+
+    /// The writer.
+    pub fn writer(&mut self) -> &mut std::io::BufWriter<std::fs::File> {
+        self.0.writer()
+    }
+
+    /// Puts the file in place.
+    pub fn commit(self) -> Result<()> {
+        Ok(self.0.commit()?)
+    }
+}
 
 /// Exit status of an interrupted command (128 + SIGINT, as shells report it).
 pub const INTERRUPTED_STATUS: i32 = 130;
 
-/// What an interrupt must clean up.
-#[derive(Debug)]
-pub struct Pending {
-    /// Temporary files and folders, removed on an interrupt.
-    temps: Vec<PathBuf>,
-    /// Previous results moved aside: `(aside, dest)`. On an interrupt they go back to `dest`
-    /// unless the new results are already there, in which case they are removed.
-    aside: Option<(PathBuf, PathBuf)>,
+/// The most worker threads `--threads` may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+/// Installs the signal handler (once, at start-up).
+pub fn install_signal_handler() -> Result<()> {
+    ctrlc::set_handler(on_signal)
+        .map_err(|e| anyhow::anyhow!("cannot install the signal handler ({e})"))
 }
 
-/// The registry of temporary outputs (see the module documentation).
-pub static PENDING: Mutex<Pending> = Mutex::new(Pending {
-    temps: Vec::new(),
-    aside: None,
-});
-
-/// Locks [`PENDING`]; a poisoned lock (a panic elsewhere) is still usable for clean-up.
-pub fn pending() -> MutexGuard<'static, Pending> {
-    PENDING.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-impl Pending {
-    /// Registers a temporary file or folder.
-    pub fn track(&mut self, path: &Path) {
-        self.temps.push(path.to_path_buf());
-    }
-
-    /// Forgets a temporary (it was renamed into place or removed).
-    pub fn untrack(&mut self, path: &Path) {
-        self.temps.retain(|p| p != path);
-    }
-
-    /// Records that the previous results `dest` now sit at `aside`, or clears the record.
-    pub fn set_aside(&mut self, aside: Option<(PathBuf, PathBuf)>) {
-        self.aside = aside;
-    }
-}
-
-/// Removes a file or a folder. A folder is first renamed to a fresh name, so that a writer
-/// still running on another thread cannot recreate files under its old path, then removed
-/// (retried, in case a file was created in it between the listing and the removal).
-fn remove_path(path: &Path) {
-    if path.is_dir() {
-        let trash = path.with_extension(format!("removing-{}", std::process::id()));
-        let target = if fs::rename(path, &trash).is_ok() {
-            trash
-        } else {
-            path.to_path_buf()
-        };
-        for _ in 0..5 {
-            if fs::remove_dir_all(&target).is_ok() || !target.exists() {
-                break;
-            }
-        }
-    } else {
-        let _ = fs::remove_file(path);
-    }
-}
-
-/// Installs the interrupt handler (once, at start-up).
-pub fn install_interrupt_handler() -> Result<()> {
-    ctrlc::set_handler(on_interrupt).context("cannot install the Ctrl-C handler")
-}
-
-/// The interrupt handler: clean up under the lock (waiting for a rename in progress), then exit
-/// with [`INTERRUPTED_STATUS`]. The lock is kept until the process ends, so the command's own
-/// threads cannot register or rename anything after the clean-up.
-fn on_interrupt() {
-    let guard = pending();
-    for p in &guard.temps {
-        remove_path(p);
-    }
-    let mut restored = None;
-    if let Some((aside, dest)) = &guard.aside {
-        if dest.exists() {
-            remove_path(aside);
-        } else if fs::rename(aside, dest).is_ok() {
-            restored = Some(dest.clone());
-        }
-    }
-    match restored {
+fn on_signal() {
+    let Some(cleanup) = rotorvib_results::request_cancel() else {
+        // The active writer reports the cancellation and main exits.
+        return;
+    };
+    match cleanup.committed() {
         Some(dest) => eprintln!(
-            "error: interrupted; no output written, the previous results in {} are back in place",
+            "error: interrupted after the new results were put in place in {}",
             dest.display()
         ),
-        None => eprintln!("error: interrupted; no output written, temporary files removed"),
+        None => {
+            eprintln!("error: interrupted; no output written, earlier results left as they were")
+        }
     }
+    // The registry stays locked until the process ends: nothing new is created or committed.
     std::process::exit(INTERRUPTED_STATUS);
 }
 
-/// A file written under a temporary name beside its destination and renamed into place by
-/// [`AtomicFile::commit`]; dropped without a commit, it removes the temporary file.
-pub struct AtomicFile {
-    tmp: PathBuf,
-    dest: PathBuf,
-    file: Option<std::io::BufWriter<fs::File>>,
-}
+/// Standard output closed by its reader (`rotorvib list | head -1`): the command ends quietly.
+#[derive(Debug, thiserror::Error)]
+#[error("standard output was closed")]
+pub struct ClosedPipe;
 
-impl AtomicFile {
-    /// Creates the temporary file (and the destination's folder, if missing).
-    pub fn create(dest: &Path) -> Result<Self> {
-        let dir = dest
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the folder {}", dir.display()))?;
-        let name = dest
-            .file_name()
-            .with_context(|| format!("{} is not a file name", dest.display()))?
-            .to_string_lossy()
-            .into_owned();
-        let tmp = dir.join(format!(".{name}.rotorvib-tmp-{}", std::process::id()));
-        let mut pending = pending();
-        let file =
-            fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        pending.track(&tmp);
-        drop(pending);
-        Ok(AtomicFile {
-            tmp,
-            dest: dest.to_path_buf(),
-            file: Some(std::io::BufWriter::new(file)),
-        })
-    }
-
-    /// The writer.
-    pub fn writer(&mut self) -> &mut std::io::BufWriter<fs::File> {
-        self.file.as_mut().expect("the file is open until commit")
-    }
-
-    /// Flushes, syncs and renames the file into place; on failure the temporary file is removed.
-    pub fn commit(mut self) -> Result<()> {
-        let written = {
-            let w = self.file.as_mut().expect("the file is open until commit");
-            w.flush().and_then(|()| w.get_ref().sync_all())
-        };
-        written.with_context(|| format!("cannot write {}", self.tmp.display()))?;
-        // Closed here; from now on Drop has nothing to remove.
-        self.file = None;
-        let mut pending = pending();
-        let moved = fs::rename(&self.tmp, &self.dest);
-        if moved.is_err() {
-            let _ = fs::remove_file(&self.tmp);
-        }
-        pending.untrack(&self.tmp);
-        drop(pending);
-        moved.with_context(|| format!("cannot move {} into place", self.dest.display()))?;
-        Ok(())
+/// Writes `text` to standard output (locked, flushed). A closed pipe gives [`ClosedPipe`],
+/// which `main` turns into a quiet exit; no write to standard output can panic.
+pub fn print(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ClosedPipe.into()),
+        Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
     }
 }
 
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.file.is_some() {
-            self.file = None;
-            let mut pending = pending();
-            let _ = fs::remove_file(&self.tmp);
-            pending.untrack(&self.tmp);
+/// The worker-thread count of a `--threads` option: all cores by default, else 1 to
+/// [`MAX_THREADS`].
+pub fn threads(arg: Option<usize>) -> Result<usize> {
+    match arg {
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(n) if n > MAX_THREADS => bail!(
+            "--threads {n}: at most {MAX_THREADS} worker threads (this machine has {} cores)",
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        ),
+        Some(n) => Ok(n),
+    }
+}
+
+/// The message of an error and its causes, each said once: a cause whose text the message
+/// already holds (an operating-system error quoted by its context) is not repeated.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
         }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_os_error_quoted_by_its_context_is_said_once() {
+        let os = std::io::Error::from_raw_os_error(21);
+        let text = os.to_string();
+        let e = anyhow::Error::new(os).context(format!("cannot read x: {text}"));
+        assert_eq!(message(&e), format!("cannot read x: {text}"));
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(message(&e), "outer: inner");
+    }
+
+    #[test]
+    fn thread_counts_are_bounded() {
+        assert!(threads(Some(0)).is_err());
+        assert!(threads(Some(MAX_THREADS + 1)).is_err());
+        assert_eq!(threads(Some(3)).unwrap(), 3);
+        assert!(threads(None).unwrap() >= 1);
     }
 }

@@ -5,7 +5,6 @@
 //! with `register_font`, so no system font or library is needed at run time). Text is emitted as
 //! SVG `<text>` elements; the font is used to lay it out.
 
-use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -14,10 +13,13 @@ use rotorvib_assembly::run::{HarmonicRecord, SweepData};
 use rotorvib_ss::Quantity;
 use std::collections::BTreeSet;
 use std::path::Path;
+
+/// A drawing error, said in words.
+type Result<T, E = String> = std::result::Result<T, E>;
 use std::sync::OnceLock;
 
 /// DejaVu Sans (Bitstream Vera licence, see assets/DejaVuSans-LICENSE.txt).
-static FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// The family every plot uses.
 const FAMILY: &str = "sans-serif";
@@ -39,14 +41,12 @@ fn register() -> Result<()> {
     if *OK.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok()) {
         Ok(())
     } else {
-        Err(anyhow!(
-            "the bundled font assets/DejaVuSans.ttf is not a valid font"
-        ))
+        Err("the bundled font assets/DejaVuSans.ttf is not a valid font".to_string())
     }
 }
 
-fn plot_err<E: std::fmt::Debug>(what: &Path) -> impl FnOnce(E) -> anyhow::Error + '_ {
-    move |e| anyhow!("cannot draw {}: {e:?}", what.display())
+fn plot_err<E: std::fmt::Display>(what: &Path) -> impl FnOnce(E) -> String + '_ {
+    move |e| format!("{}: {e}", what.display())
 }
 
 /// The ratios of a harmonic chart span more than a decade: use a logarithmic axis.
@@ -360,11 +360,15 @@ fn sweep_panel(
 
 /// Every plot of a run: `<analysis>-<load_case>.svg` for each harmonic analysis (bar chart) and
 /// each sweep (curves). Returns the file names written.
-pub fn write_plots(
-    dir: &Path,
+pub(crate) fn write_plots(
+    w: &mut crate::ResultWriter,
     summary: &rotorvib_assembly::Summary,
     sweeps: &[SweepData],
-) -> Result<Vec<String>> {
+) -> crate::Result<Vec<String>> {
+    let plot = |name: &str| {
+        let name = name.to_string();
+        move |reason: String| crate::Error::Plot { name, reason }
+    };
     let mut written = Vec::new();
     for a in &summary.analyses {
         if let Some(records) = &a.records {
@@ -378,8 +382,8 @@ pub fn write_plots(
                     a.name,
                     rs.first().map_or(0.0, |r| r.freq_hz)
                 );
-                harmonic_chart(&dir.join(&name), &title, &rs)
-                    .with_context(|| format!("plot {name}"))?;
+                let p = w.path(&name)?;
+                harmonic_chart(&p, &title, &rs).map_err(plot(&name))?;
                 written.push(name);
             }
         }
@@ -394,8 +398,8 @@ pub fn write_plots(
         for lc in cases {
             let name = format!("{}-{lc}.svg", s.analysis);
             let title = format!("{}: {lc}", s.analysis);
-            sweep_chart(&dir.join(&name), &title, s, lc, summary.rotor.nb_per_rev_hz)
-                .with_context(|| format!("plot {name}"))?;
+            let p = w.path(&name)?;
+            sweep_chart(&p, &title, s, lc, summary.rotor.nb_per_rev_hz).map_err(plot(&name))?;
             written.push(name);
         }
     }
