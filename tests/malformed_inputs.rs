@@ -27,10 +27,20 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap().flatten() {
             let p = e.path();
-            if p.is_dir() {
+            // Not followed: a link to a device or a named pipe is recorded, not read.
+            let t = std::fs::symlink_metadata(&p).unwrap().file_type();
+            if t.is_dir() {
                 stack.push(p);
-            } else {
+            } else if t.is_file() {
                 out.insert(p.clone(), std::fs::read(&p).unwrap());
+            } else if t.is_symlink() {
+                let target = std::fs::read_link(&p).unwrap();
+                out.insert(
+                    p.clone(),
+                    target.to_string_lossy().into_owned().into_bytes(),
+                );
+            } else {
+                out.insert(p.clone(), b"(special file)".to_vec());
             }
         }
     }
@@ -498,4 +508,267 @@ fn read_mat(p: &Path) -> Option<String> {
             .map(|e| e.to_string()),
         Err(e) => Some(e.to_string()),
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hostile inputs: files that claim sizes they do not hold, devices, pipes, bad encodings. Each
+// runs under a 1 GiB address-space limit (`ulimit -v`) and must fail with one message naming
+// the file and place within 20 s, leaving its inputs as they were and writing nothing.
+// ---------------------------------------------------------------------------------------------
+
+/// `rotorvib ARGS` under a 1 GiB address-space limit in `work`: (status, stderr, seconds).
+#[cfg(unix)]
+fn run_bounded(args: &[String], work: &Path) -> (Option<i32>, String, f64) {
+    let t = std::time::Instant::now();
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_rotorvib"))
+        .args(args)
+        .current_dir(work)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        t.elapsed().as_secs_f64(),
+    )
+}
+
+/// A scenario of the corpus plant whose matrix `which` (`a` or `b`) is the file `name`.
+#[cfg(unix)]
+fn hostile_scenario(dir: &Path, which: &str, name: &str) -> PathBuf {
+    let plant = corpus().join("plant");
+    let text = std::fs::read_to_string(corpus().join("mm-nan/scenario.toml")).unwrap();
+    let abs = |m: &str| format!("\"{}\"", plant.join(m).display());
+    let mut text = text
+        .replace("\"../plant/A.mtx\"", &abs("A.mtx"))
+        .replace("\"B.mtx\"", &abs("B.mtx"))
+        .replace("\"../plant/C.mtx\"", &abs("C.mtx"));
+    let old = if which == "a" {
+        abs("A.mtx")
+    } else {
+        abs("B.mtx")
+    };
+    text = text.replace(&old, &format!("\"{name}\""));
+    let p = dir.join("scenario.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Checks the failure contract of a hostile case under the memory limit, for `check` and `run`.
+#[cfg(unix)]
+fn expect_bounded(dir: &Path, scenario: &Path, needles: &[&str]) {
+    let before = snapshot(dir);
+    let work = tempfile::tempdir().unwrap();
+    for cmd in ["check", "run"] {
+        let (code, err, secs) = run_bounded(&[cmd.into(), s(scenario)], work.path());
+        assert_eq!(
+            code,
+            Some(1),
+            "rotorvib {cmd} {scenario:?}: {code:?}\n{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(secs < 20.0, "rotorvib {cmd} took {secs} s");
+        assert_eq!(err.matches("error:").count(), 1, "{err}");
+        for n in needles {
+            assert!(err.contains(n), "rotorvib {cmd}: expected `{n}` in:\n{err}");
+        }
+        // An operating-system error is said once.
+        for os in ["(os error", "not a regular file"] {
+            assert!(err.matches(os).count() <= 1, "said twice:\n{err}");
+        }
+        let left: Vec<_> = std::fs::read_dir(work.path()).unwrap().flatten().collect();
+        assert!(left.is_empty(), "rotorvib {cmd} wrote {left:?}");
+    }
+    assert_eq!(snapshot(dir), before, "the inputs changed");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_device_a_pipe_or_a_folder_read_as_a_matrix_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.path().join("B.mtx")).unwrap();
+    let sc = hostile_scenario(dir.path(), "b", "B.mtx");
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &["B.mtx: it is a character device, not a regular file"],
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let st = Command::new("mkfifo")
+        .arg(dir.path().join("B.mtx"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let sc = hostile_scenario(dir.path(), "b", "B.mtx");
+    expect_bounded(dir.path(), &sc, &["B.mtx: it is a named pipe (FIFO)"]);
+
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("B.mtx")).unwrap();
+    let sc = hostile_scenario(dir.path(), "b", "B.mtx");
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &["B.mtx: it is a folder, not a regular file"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn declared_sizes_are_checked_before_allocation() {
+    // A 60-byte header declaring a 16384 × 16384 matrix (2 GiB dense).
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("A.mtx"),
+        "%%MatrixMarket matrix coordinate real general\n16384 16384 0\n",
+    )
+    .unwrap();
+    let sc = hostile_scenario(dir.path(), "a", "A.mtx");
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &["A.mtx: matrix is 16384×16384, too large to read densely"],
+    );
+
+    // A MAT-file whose compressed element declares 3 GiB: refused before it is inflated.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("plant.mat"), mat_declaring(0xC000_0000)).unwrap();
+    let sc = dir.path().join("scenario.toml");
+    let text = std::fs::read_to_string(corpus().join("mat-truncated/scenario.toml")).unwrap();
+    std::fs::write(&sc, text).unwrap();
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &[
+            "plant.mat: data element 1, byte 128:",
+            "more than the memory budget",
+        ],
+    );
+
+    // An OP4 value format whose field width overflows the field positions.
+    let dir = tempfile::tempdir().unwrap();
+    let op4 = std::fs::read_to_string(corpus().join("op4-ascii-nan/plant.op4")).unwrap();
+    std::fs::write(
+        dir.path().join("plant.op4"),
+        op4.replacen("1P,3E23.16", "1P,2E9223372036854775808", 1),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(corpus().join("op4-ascii-nan/scenario.toml"))
+        .unwrap()
+        .replace(
+            "\"../plant/",
+            &format!("\"{}/", corpus().join("plant").display()),
+        );
+    let sc = dir.path().join("scenario.toml");
+    std::fs::write(&sc, text).unwrap();
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &[
+            "plant.op4: line 1, matrix `KAA`: unsupported value format",
+            "1P,2E9223372036854775808",
+        ],
+    );
+}
+
+/// A Level 5 MAT-file of one compressed element whose inflated tag declares an miMATRIX of
+/// `n` bytes (the zlib stream is one stored block: the 8-byte tag only).
+#[cfg(unix)]
+fn mat_declaring(n: u32) -> Vec<u8> {
+    let mut tag = Vec::new();
+    tag.extend_from_slice(&14u32.to_le_bytes()); // miMATRIX
+    tag.extend_from_slice(&n.to_le_bytes());
+    let mut z = vec![0x78, 0x01, 0x01, 8, 0, !8u8, 0xFF];
+    z.extend_from_slice(&tag);
+    let (mut a, mut b) = (1u32, 0u32);
+    for &x in &tag {
+        a = (a + x as u32) % 65521;
+        b = (b + a) % 65521;
+    }
+    z.extend_from_slice(&((b << 16) | a).to_be_bytes());
+    let mut out = vec![b' '; 116];
+    out[..10].copy_from_slice(b"MATLAB 5.0");
+    out.extend_from_slice(&[0; 8]);
+    out.extend_from_slice(&0x0100u16.to_le_bytes());
+    out.extend_from_slice(b"IM");
+    out.extend_from_slice(&15u32.to_le_bytes()); // miCOMPRESSED
+    out.extend_from_slice(&(z.len() as u32).to_le_bytes());
+    out.extend_from_slice(&z);
+    out
+}
+
+#[cfg(unix)]
+#[test]
+fn encodings_are_named_with_their_place() {
+    let plant = corpus().join("plant");
+    let a = std::fs::read(plant.join("A.mtx")).unwrap();
+    // A byte-order mark before the banner.
+    let dir = tempfile::tempdir().unwrap();
+    let mut bom = vec![0xEF, 0xBB, 0xBF];
+    bom.extend_from_slice(&a);
+    std::fs::write(dir.path().join("A.mtx"), bom).unwrap();
+    let sc = hostile_scenario(dir.path(), "a", "A.mtx");
+    expect_bounded(
+        dir.path(),
+        &sc,
+        &["A.mtx: line 1: the file starts with a UTF-8 byte-order mark"],
+    );
+    // A Latin-1 byte in a comment on line 2.
+    let dir = tempfile::tempdir().unwrap();
+    let text = String::from_utf8(a).unwrap();
+    let (banner, rest) = text.split_once('\n').unwrap();
+    let mut bytes = format!("{banner}\n% M").into_bytes();
+    let at = bytes.len();
+    bytes.push(0xFC);
+    bytes.extend_from_slice(b"ller\n");
+    bytes.extend_from_slice(rest.as_bytes());
+    std::fs::write(dir.path().join("A.mtx"), bytes).unwrap();
+    let sc = hostile_scenario(dir.path(), "a", "A.mtx");
+    let needle = format!("A.mtx: line 2: byte {at} (0xFC) is not valid UTF-8");
+    expect_bounded(dir.path(), &sc, &[&needle]);
+    // The scenario itself with a bad byte.
+    let dir = tempfile::tempdir().unwrap();
+    let sc = hostile_scenario(dir.path(), "a", &plant.join("A.mtx").to_string_lossy());
+    let mut t = std::fs::read(&sc).unwrap();
+    t.extend_from_slice(b"# caf\xE9\n");
+    std::fs::write(&sc, &t).unwrap();
+    let n_lines = t.iter().filter(|&&c| c == b'\n').count();
+    let needle = format!("scenario.toml: line {n_lines}: byte {} (0xE9)", t.len() - 2);
+    expect_bounded(dir.path(), &sc, &[&needle]);
+}
+
+#[cfg(unix)]
+#[test]
+fn sizes_asked_for_on_the_command_line_or_in_a_scenario_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = hostile_scenario(
+        dir.path(),
+        "a",
+        &corpus().join("plant/A.mtx").to_string_lossy(),
+    );
+    let text = std::fs::read_to_string(&sc).unwrap();
+    let line = text.lines().count() + 6;
+    std::fs::write(
+        &sc,
+        format!("{text}\n[[analyses]]\nname = \"s\"\nkind = \"sweep\"\nfreq_hz = [1.0, 100.0]\npoints = 1000000\n"),
+    )
+    .unwrap();
+    let needle =
+        format!("scenario.toml:{line}:10: analysis 's': points must be between 2 and 100000");
+    expect_bounded(dir.path(), &sc, &[&needle]);
+
+    let work = tempfile::tempdir().unwrap();
+    let sc = corpus().join("../../../scenarios/example-plant.toml");
+    let (code, err, _) = run_bounded(
+        &["run".into(), s(&sc), "--threads".into(), "1000000".into()],
+        work.path(),
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("--threads 1000000: at most 1024 worker threads"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_dir(work.path()).unwrap().count(), 0);
 }

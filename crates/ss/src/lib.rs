@@ -22,6 +22,7 @@ pub mod blocks;
 pub mod channel;
 pub mod error;
 pub mod freqresp;
+pub mod grid;
 pub mod interconnect;
 pub mod poles;
 pub mod signals;
@@ -39,6 +40,7 @@ pub use freqresp::{
     FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE, Parallelism,
     PathChoice, Pole, PrepReport,
 };
+pub use grid::{GridTooLarge, MAX_FREQUENCY_POINTS, MAX_RESPONSE_VALUES, check_frequency_points};
 pub use interconnect::{
     ClosedResponse, FeedbackSign, ILL_POSED_RCOND, LoopBlocks, append, feedback, parallel, series,
     static_gain,

@@ -312,11 +312,15 @@ pub(crate) fn validate(
         }
     };
     let points = match &a.points {
-        Some(p) if *p.get_ref() < 2 || *p.get_ref() > 1_000_000 => {
+        Some(p)
+            if *p.get_ref() < 2
+                || rotorvib_ss::check_frequency_points(*p.get_ref() as usize, 1, 1).is_err() =>
+        {
             d.at(
                 &p.span(),
                 format!(
-                    "analysis '{name}': points must be between 2 and 1000000, got {}",
+                    "analysis '{name}': points must be between 2 and {}, got {}",
+                    rotorvib_ss::MAX_FREQUENCY_POINTS,
                     p.get_ref()
                 ),
             );
