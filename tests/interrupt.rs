@@ -1,9 +1,10 @@
-//! Ctrl-C safety of `rotorvib run` (unix: SIGINT sent with `kill -INT`).
+//! Signal safety of `rotorvib run` (unix: signals sent with `kill`).
 //!
 //! A first run writes results; a second run of the same scenario into the same folder is
-//! interrupted, once while it computes and once while its temporary result folder is being
-//! written. Either way it must exit with status 130, leave no temporary or set-aside folder, and
-//! leave the previous results byte for byte as they were.
+//! interrupted (SIGINT, SIGTERM, SIGHUP), while it computes or while its temporary result folder
+//! is being written. It must exit with status 130, leave no temporary folder or lock file, and
+//! leave the previous results byte for byte as they were. A run killed with SIGKILL cannot
+//! clean up: the next run of the same destination removes what it left.
 #![cfg(unix)]
 
 use std::collections::BTreeMap;
@@ -80,12 +81,12 @@ fn spawn(scenario: &str, out: &Path) -> Child {
         .unwrap()
 }
 
-fn sigint(child: &Child) {
+fn signal(child: &Child, sig: &str) {
     let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{sig}"), &child.id().to_string()])
         .status()
         .unwrap();
-    assert!(st.success(), "kill -INT failed");
+    assert!(st.success(), "kill -{sig} failed");
 }
 
 /// Waits at most `limit`; a child still running then is killed and the test fails.
@@ -114,6 +115,38 @@ fn wait(mut child: Child, limit: Duration) -> (Option<i32>, String) {
 
 #[test]
 fn an_interrupt_while_computing_leaves_the_previous_results() {
+    interrupted_while_computing("INT");
+}
+
+#[test]
+fn sigterm_and_sighup_are_handled_like_an_interrupt() {
+    interrupted_while_computing("TERM");
+    interrupted_while_computing("HUP");
+    interrupted_while_writing("TERM");
+    interrupted_while_writing("HUP");
+}
+
+#[test]
+fn the_temporaries_of_a_killed_run_are_removed_by_the_next_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    first_run(&out);
+    let child = spawn("large-output.toml", &out);
+    assert!(wait_for_temporary(dir.path(), &child));
+    signal(&child, "KILL");
+    let (code, _) = wait(child, Duration::from_secs(20));
+    assert_eq!(code, None, "SIGKILL ends the process without a status");
+    let left = strays(dir.path());
+    assert!(
+        left.iter().any(|n| n.contains("rotorvib-tmp")),
+        "a killed run cannot clean up: {left:?}"
+    );
+    let again = first_run(&out);
+    assert!(again.contains_key(Path::new(".rotorvib-results")));
+    assert!(strays(dir.path()).is_empty(), "{:?}", strays(dir.path()));
+}
+
+fn interrupted_while_computing(sig: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("results");
     let before = first_run(&out);
@@ -124,7 +157,7 @@ fn an_interrupt_while_computing_leaves_the_previous_results() {
         child_running(&child),
         "the long run ended before it was interrupted"
     );
-    sigint(&child);
+    signal(&child, sig);
     let (code, err) = wait(child, Duration::from_secs(20));
     assert_eq!(code, Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
@@ -135,27 +168,35 @@ fn an_interrupt_while_computing_leaves_the_previous_results() {
 
 #[test]
 fn an_interrupt_while_writing_removes_the_temporary_folder() {
+    interrupted_while_writing("INT");
+}
+
+/// Waits for the child's temporary result folder to appear in `parent`.
+fn wait_for_temporary(parent: &Path, child: &Child) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(60) && child_running(child) {
+        if strays(parent).iter().any(|n| n.contains("rotorvib-tmp")) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    false
+}
+
+fn interrupted_while_writing(sig: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("results");
     let before = first_run(&out);
     let child = spawn("large-output.toml", &out);
     // Wait for the temporary result folder to appear, then interrupt at once.
-    let start = Instant::now();
-    let mut seen = false;
-    while start.elapsed() < Duration::from_secs(60) && child_running(&child) {
-        if strays(dir.path())
-            .iter()
-            .any(|n| n.contains("rotorvib-tmp"))
-        {
-            seen = true;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    assert!(seen, "the temporary result folder never appeared");
-    sigint(&child);
+    assert!(
+        wait_for_temporary(dir.path(), &child),
+        "the temporary result folder never appeared"
+    );
+    signal(&child, sig);
     let (code, err) = wait(child, Duration::from_secs(20));
-    assert_eq!(code, Some(130), "{err}");
+    assert_eq!(code, Some(130), "SIG{sig}: {err}");
+    assert!(err.contains("interrupted"), "{err}");
     assert!(strays(dir.path()).is_empty(), "{:?}", strays(dir.path()));
     let after = snapshot(&out);
     // The interrupt landed before the new results were moved into place (the writing takes

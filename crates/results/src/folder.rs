@@ -244,7 +244,6 @@ impl ResultWriter {
         ));
         let mut f = fs::File::create(&tmp).map_err(Error::os("create", &tmp))?;
         f.write_all(self.marker_text(names).as_bytes())
-            .and_then(|()| f.sync_all())
             .map_err(Error::os("write", &tmp))?;
         drop(f);
         fs::rename(&tmp, dir.join(MARKER)).map_err(|e| {
