@@ -277,6 +277,13 @@ const SCENARIO_CASES: &[Case] = &[
             "1 problem",
         ],
     },
+    Case {
+        dir: "device-set-twice",
+        needles: &[
+            "scenario.toml:34:24: device set 'twice': 'absorber' is listed twice",
+            "1 problem",
+        ],
+    },
     // Syntax: parsing stops at the first error, with line and column.
     Case {
         dir: "unknown-key",

@@ -311,6 +311,10 @@ pub(crate) fn validate_device_sets(
                     &m.span(),
                     format!("device set '{name}': '{}' is a fixture, present in every configuration; list treatments only", m.get_ref()),
                 ),
+                Some(i) if members.contains(&i) => d.at(
+                    &m.span(),
+                    format!("device set '{name}': '{}' is listed twice; a device is attached once", m.get_ref()),
+                ),
                 Some(i) => members.push(i),
                 None => {
                     if !spec.devices.iter().any(|x| x.get_ref().name.get_ref() == m.get_ref()) {
