@@ -487,7 +487,10 @@ fn list_shows_presets_and_analyses() {
         "rpm",
         "stability",
     ] {
-        assert!(out.contains(k), "{k} missing from:\n{out}");
+        assert!(
+            out.split_whitespace().any(|w| w == k),
+            "{k} missing from:\n{out}"
+        );
     }
 }
 

@@ -7,12 +7,23 @@
 //! deterministic: the same closure, start, bounds, configuration and seed give the same evaluations in
 //! the same order.
 //!
-//! **Bounds by transformation.** Nelder–Mead runs on unconstrained z with
-//! x_i = l_i + (u_i − l_i)(1 + sin z_i)/2, so every trial point lies inside [l, u] and an optimum on a
-//! bound is reached at z_i = ±π/2, where the transformed objective is smooth and flat (the
-//! approach of Box 1966 and of MATLAB's `fminsearchbnd`). Unlike projection onto the box, this never
-//! collapses the simplex onto a face. The transformation also normalises the scales: a step of δ rad
-//! in z is the same fraction of every parameter's range.
+//! **Bounds by reflection.** Nelder–Mead runs on unconstrained z, each coordinate measured in
+//! units of its range, and x_i = l_i + (u_i − l_i) tri(z_i) with the triangle wave tri (1 at
+//! z = 1, 0 at z = 0 and 2, period 2): a trial point beyond a bound is its mirror image inside, so
+//! every trial lies in [l, u]. The map keeps a unit slope everywhere, so a start on a bound, or a
+//! simplex near one, sees the objective's own slope and leaves the bound when the optimum is
+//! inside; an optimum on a bound is a kink (a V in z) that the simplex closes on. (A smooth map such
+//! as x = l + (u − l)(1 + sin z)/2 flattens the objective at every bound: there dx/dz = 0, a
+//! simplex near a bound shrinks in x without the objective telling it to move, and the search
+//! stops there although the optimum is inside.) The normalisation also puts every parameter on the
+//! same scale.
+//!
+//! **The reported optimum is checked.** A local run that has converged is restarted from its best
+//! point with a fresh simplex until two runs agree; then the point is compared with its 2n
+//! neighbours x ± h e_i (h = 10⁻³ of each range, inside the box). A better neighbour restarts
+//! the search from it, so a point that only looks stationary (a simplex collapsed near a bound or
+//! on a ridge) is not reported. Multi-start ends with one such confirmed search from the best of its
+//! runs.
 //!
 //! **Nelder–Mead** (the Lagarias et al. 1998 form of the steps; for n > 2 the dimension-adaptive
 //! coefficients of Gao & Han 2012: reflection 1, expansion 1 + 2/n, contraction 0.75 − 1/(2n),
@@ -134,18 +145,23 @@ impl Bounds {
 
     fn to_z(&self, x: &[f64], z: &mut [f64]) {
         for ((b, &xi), zi) in self.bounds.iter().zip(x).zip(z.iter_mut()) {
-            let t = (2.0 * (xi - b.lower) / (b.upper - b.lower) - 1.0).clamp(-1.0, 1.0);
-            *zi = t.asin();
+            *zi = ((xi - b.lower) / (b.upper - b.lower)).clamp(0.0, 1.0);
         }
     }
 
     fn to_x(&self, z: &[f64], x: &mut [f64]) {
         for ((b, &zi), xi) in self.bounds.iter().zip(z).zip(x.iter_mut()) {
-            let v = b.lower + (b.upper - b.lower) * 0.5 * (1.0 + zi.sin());
+            let v = b.lower + (b.upper - b.lower) * triangle(zi);
             // Rounding can leave v an ulp outside; the contract is x ∈ [l, u].
             *xi = v.clamp(b.lower, b.upper);
         }
     }
+}
+
+/// The triangle wave of period 2 with tri(0) = 0, tri(1) = 1: the mirror image in [0, 1].
+fn triangle(z: f64) -> f64 {
+    let r = z.rem_euclid(2.0);
+    if r <= 1.0 { r } else { 2.0 - r }
 }
 
 /// Errors of the search set-up.
@@ -224,9 +240,8 @@ fn infallible<T>(r: Result<T, TryOptimizeError<Infallible>>) -> Result<T, Optimi
 /// Settings of the bounded Nelder–Mead search. `Default` gives the values listed per field.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NelderMeadConfig {
-    /// Edge of the initial simplex in the transformed coordinate z (rad); 0.3 by default (about
-    /// 2–15 % of each parameter's range, depending on where the start lies).
-    pub initial_step_rad: f64,
+    /// Edge of the initial simplex as a fraction of each parameter's range; 0.1 by default.
+    pub initial_step: f64,
     /// Simplex size for convergence, relative to each parameter's range (u − l); 1e-9 by default.
     pub x_tolerance: f64,
     /// Absolute value tolerance (objective units): a local run also stops when the spread of the
@@ -237,19 +252,20 @@ pub struct NelderMeadConfig {
     pub f_tolerance_rel: f64,
     /// Evaluation budget of one search, restarts included; 20 000 by default.
     pub max_evaluations: usize,
-    /// Restarts from the best point after a local run stops; 4 by default.
+    /// Restarts from the best point after a local run stops (the neighbour check's restarts
+    /// included); 6 by default.
     pub max_restarts: usize,
 }
 
 impl Default for NelderMeadConfig {
     fn default() -> Self {
         Self {
-            initial_step_rad: 0.3,
+            initial_step: 0.1,
             x_tolerance: 1e-9,
             f_tolerance_abs: 0.0,
             f_tolerance_rel: 1e-12,
             max_evaluations: 20_000,
-            max_restarts: 4,
+            max_restarts: 6,
         }
     }
 }
@@ -278,7 +294,7 @@ impl NelderMeadConfig {
                 })
             }
         };
-        pos("initial_step_rad", self.initial_step_rad)?;
+        pos("initial_step", self.initial_step)?;
         pos("x_tolerance", self.x_tolerance)?;
         nonneg("f_tolerance_abs", self.f_tolerance_abs)?;
         nonneg("f_tolerance_rel", self.f_tolerance_rel)?;
@@ -427,10 +443,23 @@ where
             moved <= 10.0 * config.x_tolerance || improvement <= f_tol
         };
         if local.converged && confirmed {
-            converged = true;
-            break;
+            // Two runs agree: the point must also beat its neighbours, else search on from the
+            // best neighbour.
+            match better_neighbour(counted, &best_x, best_f, bounds, f_tol)? {
+                Neighbour::None => {
+                    converged = true;
+                    break;
+                }
+                Neighbour::Exhausted => break,
+                Neighbour::Better(x, f) => {
+                    best_x = x;
+                    best_f = f;
+                    first = true;
+                }
+            }
+        } else {
+            first = false;
         }
-        first = false;
         if restarts >= config.max_restarts {
             break;
         }
@@ -442,6 +471,53 @@ where
         evaluations: counted.evaluations,
         converged: converged && best_f.is_finite(),
         restarts,
+    })
+}
+
+enum Neighbour {
+    None,
+    Exhausted,
+    Better(Vec<f64>, f64),
+}
+
+/// Relative step of the neighbour check, as a fraction of each range.
+const NEIGHBOUR_STEP: f64 = 1e-3;
+
+/// The best of the 2n coordinate neighbours `x ± h e_i` inside the box, if it beats `fx` by more
+/// than `f_tol`.
+fn better_neighbour<F, E>(
+    counted: &mut Counted<F>,
+    x: &[f64],
+    fx: f64,
+    bounds: &Bounds,
+    f_tol: f64,
+) -> Result<Neighbour, TryOptimizeError<E>>
+where
+    F: FnMut(&[f64]) -> Result<f64, E>,
+    E: std::error::Error + 'static,
+{
+    let mut best: Option<(Vec<f64>, f64)> = None;
+    let mut trial = x.to_vec();
+    for (i, b) in bounds.as_slice().iter().enumerate() {
+        let h = NEIGHBOUR_STEP * (b.upper - b.lower);
+        for v in [x[i] - h, x[i] + h] {
+            if v < b.lower || v > b.upper {
+                continue;
+            }
+            if counted.exhausted() {
+                return Ok(Neighbour::Exhausted);
+            }
+            trial[i] = v;
+            let f = counted.eval(&trial)?;
+            if f < fx - f_tol && best.as_ref().is_none_or(|(_, fb)| f < *fb) {
+                best = Some((trial.clone(), f));
+            }
+        }
+        trial[i] = x[i];
+    }
+    Ok(match best {
+        Some((x, f)) => Neighbour::Better(x, f),
+        None => Neighbour::None,
     })
 }
 
@@ -486,11 +562,11 @@ where
     fv[0] = f_start;
     for i in 0..n {
         let mut zi = z[0].clone();
-        // Step away from the nearer bound so the new vertex maps to a distinct x.
-        zi[i] += if z[0][i] > 0.0 {
-            -config.initial_step_rad
+        // Step away from the nearer bound, into the box.
+        zi[i] += if z[0][i] > 0.5 {
+            -config.initial_step
         } else {
-            config.initial_step_rad
+            config.initial_step
         };
         z[i + 1] = zi;
     }
@@ -643,14 +719,17 @@ pub struct MultiStartConfig {
 /// The outcome of a multi-start search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MultiStartResult {
-    /// The best local result (ties: the earliest start).
+    /// The best result: the best local run (ties: the earliest start), confirmed by one more
+    /// search from its point when there were several starts.
     pub best: OptimizationResult,
     /// Every local result, in start order (the given start first).
     pub runs: Vec<OptimizationResult>,
     /// The starts used, the given one first.
     pub starts: Vec<Vec<f64>>,
-    /// Total evaluations over all starts.
+    /// Total evaluations over all starts and the confirming search.
     pub evaluations: usize,
+    /// Evaluations of the confirming search from the best run (0 for a single start).
+    pub confirmation_evaluations: usize,
 }
 
 /// The starts of a multi-start search: `start`, then `count − 1` Latin-hypercube points of the box
@@ -761,17 +840,52 @@ pub fn try_multi_start<E: std::error::Error + 'static>(
         evaluations += r.evaluations;
         runs.push(r);
     }
-    let best = runs
+    let mut best = runs
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.value.total_cmp(&b.1.value).then(a.0.cmp(&b.0)))
         .map(|(_, r)| r.clone())
         .expect("at least one start");
+    // One more confirmed search from the best run: it must agree with it (or improve on it).
+    let mut confirmation_evaluations = 0;
+    if best.value.is_finite() && config.starts > 1 {
+        let mut counted = Counted {
+            f: &mut f,
+            evaluations: 0,
+            max: config.local.max_evaluations,
+        };
+        let base = evaluations;
+        let r =
+            nelder_mead_counted(&mut counted, &best.x, bounds, &config.local).map_err(
+                |e| match e {
+                    TryOptimizeError::Objective {
+                        evaluation,
+                        point,
+                        source,
+                    } => TryOptimizeError::Objective {
+                        evaluation: base + evaluation,
+                        point,
+                        source,
+                    },
+                    other => other,
+                },
+            )?;
+        evaluations += r.evaluations;
+        confirmation_evaluations = r.evaluations;
+        if r.value <= best.value {
+            best = OptimizationResult {
+                evaluations: best.evaluations + r.evaluations,
+                restarts: best.restarts + r.restarts + 1,
+                ..r
+            };
+        }
+    }
     Ok(MultiStartResult {
         best,
         runs,
         starts,
         evaluations,
+        confirmation_evaluations,
     })
 }
 
@@ -1112,7 +1226,7 @@ mod tests {
         assert_eq!(a.starts[0], vec![0.0, 0.0]);
         assert_eq!(
             a.evaluations,
-            a.runs.iter().map(|r| r.evaluations).sum::<usize>()
+            a.runs.iter().map(|r| r.evaluations).sum::<usize>() + a.confirmation_evaluations
         );
     }
 

@@ -574,8 +574,13 @@ fn substitution_refuses_plants_without_six_leading_rigid_modes() {
         rigid_threshold_rad_s: 1e-9,
         rigid_accel_rows: f.accel_rows.clone(),
     };
-    // With a threshold below every |ω| only modes with ω = 0 exactly count: still six.
-    assert!(substitute_rigid_body(&f.plant, &sub).is_ok());
+    // With a threshold below every |ω| only modes with ω = 0 exactly count: still six, so the
+    // twelve flight states replace exactly the twelve rigid modal states and every elastic state
+    // is kept.
+    let ok = substitute_rigid_body(&f.plant, &sub).unwrap();
+    assert_eq!(ok.flight_states, 0..12);
+    assert_eq!(ok.elastic_states, 12..f.plant.n_states());
+    assert_eq!(ok.plant.n_states(), f.plant.n_states());
     let sub_hi = RigidSubstitution {
         rigid_threshold_rad_s: 40.0,
         ..sub.clone()
