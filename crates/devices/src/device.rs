@@ -155,7 +155,7 @@ pub struct Realization {
 
 /// A vibration-reduction device or a fixture attached to the plant through its terminals.
 ///
-/// Convention (DESIGN.md, the paper's Fig. 2): the device's dynamic stiffness K(ω) gives the
+/// Convention (the paper's Fig. 2, docs/theory.md): the device's dynamic stiffness K(ω) gives the
 /// force `f_A = K y` it needs to follow the terminal displacement phasors y (n_t); the plant
 /// receives `f = f_H − f_A`. A plain spring k between two terminals gives
 /// `K = k[[1, −1], [−1, 1]]`; a rigid mass m on one terminal gives `K = −ω²m`.

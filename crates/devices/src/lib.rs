@@ -1,6 +1,6 @@
 //! Vibration-reduction devices as frequency-domain feedback on a nominal plant.
 //!
-//! A device touches the plant at terminals. Following the paper's Fig. 2 and DESIGN.md, it
+//! A device touches the plant at terminals. Following the paper's Fig. 2 (docs/theory.md), it
 //! returns its dynamic stiffness K(ω): the force `f_A = K y` it needs to follow the terminal
 //! displacement phasors y; the plant receives `f = f_H − f_A`. The assembly closes the loop on
 //! cached plant blocks, `y = (I + G_yu K)⁻¹ G_yw w`, so a device only has to evaluate K(ω)

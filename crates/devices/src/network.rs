@@ -270,7 +270,7 @@ fn property_value(kind: &ElementKind, p: Property) -> Option<f64> {
 /// x_i = −D_ii⁻¹ D_it y                         (internal motion)
 /// ```
 ///
-/// (DESIGN.md "Devices"). The sign(ω) keeps `K(−ω) = conj K(ω)`, as for every real system.
+/// (docs/theory.md, "Lumped networks"). The sign(ω) keeps `K(−ω) = conj K(ω)`, as for every real system.
 /// An internal block that is singular at ω (an undamped internal resonance exactly there, or
 /// an internal DOF with nothing attached) is an error naming ω.
 ///

@@ -73,7 +73,7 @@ pub struct AnisotropicMvaConfig {
 /// a = (Y₀₀+Y₁₁)/2, b = (Y₁₀−Y₀₁)/2, z = (Y₀₀−Y₁₁)/2 + j(Y₀₁+Y₁₀)/2
 /// ```
 ///
-/// so Ω_p = 2Ω and P = 1; for Y = K_d this is DESIGN.md's k̄I + Δk[[cos2ψ, sin2ψ], [sin2ψ, −cos2ψ]].
+/// so Ω_p = 2Ω and P = 1; for Y = K_d this is k̄I + Δk[[cos2ψ, sin2ψ], [sin2ψ, −cos2ψ]].
 /// The device force is `f_A = −(S r + C ṙ) = m q̈`. Added mass: m. Parameters: `mass_kg`,
 /// `stiffness_x_n_per_m`, `stiffness_y_n_per_m`, `damping_x_n_s_per_m`, `damping_y_n_s_per_m`
 /// (tunable), `rotor_speed_rad_s`.
@@ -303,7 +303,7 @@ impl PeriodicDevice for AnisotropicMva {
 // ---------------------------------------------------------------------------------------------
 // Harmonic closure
 
-/// The plant's frequency-response blocks at one frequency ν ≥ 0 (DESIGN.md partition: inputs
+/// The plant's frequency-response blocks at one frequency ν ≥ 0 (the loop partition of docs/theory.md: inputs
 /// [w exogenous loads, u device forces], outputs [z performance sensors, y device terminal
 /// displacements]).
 #[derive(Debug, Clone, PartialEq)]

@@ -131,7 +131,7 @@ fn link(name: &'static str, a: Node, b: Node, k: f64, c: f64) -> Link {
 /// k = [49341.60, 20000.00, 192000.00, 10000.00], k31 = 134400.00 N/m
 /// ```
 ///
-/// Outputs (DESIGN.md): pelvis (m1, the paper's "abdomen"), viscera (m2, "bowels"), chest (m3),
+/// Outputs: pelvis (m1, the paper's "abdomen"), viscera (m2, "bowels"), chest (m3),
 /// head (m4; the paper's list calls it abdomen, a slip). Total mass 60.67 kg.
 ///
 /// ```

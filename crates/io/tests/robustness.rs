@@ -92,6 +92,7 @@ fn corrupted_text_files_never_panic() {
     let dof = "grid,component\n101,1\n101,2\n102,6\n";
     let uff = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/frf_hand.uff"))
         .unwrap();
+    let (mut rejected, mut tried) = ([0usize; 3], [0usize; 3]);
     for k in 0..6000 {
         let src: &[u8] = match k % 5 {
             0..=2 => mm[k % 3].as_bytes(),
@@ -100,8 +101,35 @@ fn corrupted_text_files_never_panic() {
         };
         let bad = corrupt(&mut rng, src);
         let text = String::from_utf8_lossy(&bad);
-        let _ = parse_matrix_market(&text, Path::new("fuzz.mtx"));
-        let _ = parse_dof_map(&text, Path::new("fuzz.csv"));
-        let _ = parse_uff58(&text, Path::new("fuzz.uff"));
+        // Every parser meets every corrupted text (none may panic); the one the source was
+        // written for must reject a good share of them with an error.
+        let results = [
+            parse_matrix_market(&text, Path::new("fuzz.mtx")).is_err(),
+            parse_dof_map(&text, Path::new("fuzz.csv")).is_err(),
+            parse_uff58(&text, Path::new("fuzz.uff")).is_err(),
+        ];
+        let own = match k % 5 {
+            0..=2 => 0,
+            3 => 1,
+            _ => 2,
+        };
+        rejected[own] += usize::from(results[own]);
+        tried[own] += 1;
     }
+    println!("rejected corrupted files: {rejected:?} of {tried:?}");
+    for (name, (r, t)) in ["Matrix Market", "DOF map", "UFF-58"]
+        .iter()
+        .zip(rejected.iter().zip(&tried))
+    {
+        assert!(
+            *r * 5 >= *t,
+            "{name}: only {r} of {t} corrupted files rejected"
+        );
+    }
+    // The uncorrupted sources parse: the rejections come from the corruption.
+    for m in mm {
+        assert!(parse_matrix_market(m, Path::new("good.mtx")).is_ok());
+    }
+    assert!(parse_dof_map(dof, Path::new("good.csv")).is_ok());
+    assert!(parse_uff58(&String::from_utf8_lossy(&uff), Path::new("good.uff")).is_ok());
 }

@@ -1,0 +1,234 @@
+//! The docs show what the program does. Every `rotorvib` command in a fenced block of docs/
+//! (written `rotorvib …` or `cargo run --release -- …`, an optional `$ ` prompt before it):
+//!
+//! - in a block whose info string is `sh` (runnable), runs as shown with the built binary and
+//!   exits 0; it runs in a copy of the repository's scenarios/ so that nothing it writes lands in
+//!   the repository;
+//! - in any other block (`sh norun`: benchmarks, fuzzing, peer scripts, cluster examples; `text`
+//!   or no info: usage lines with placeholders), is checked for syntax: its subcommand exists and
+//!   every `--flag` it shows is one that `rotorvib <sub> --help` lists.
+//!
+//! The tables of docs/examples.md copied from a run of scenarios/generic-5-blade.toml are
+//! compared with a fresh run's summary.json (PI to the two decimals shown, the added mass).
+//! Nothing compares timings: the shown commands' output is not compared as text.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorvib"))
+}
+
+struct Shown {
+    file: String,
+    line: usize,
+    runnable: bool,
+    args: Vec<String>,
+}
+
+/// Every rotorvib command in a fenced block of docs/*.md.
+fn shown_commands() -> Vec<Shown> {
+    let mut out = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(repo().join("docs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    files.sort();
+    for path in files {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut info: Option<String> = None;
+        for (i, line) in text.lines().enumerate() {
+            if let Some(rest) = line.trim_start().strip_prefix("```") {
+                info = match info {
+                    None => Some(rest.trim().to_string()),
+                    Some(_) => None,
+                };
+                continue;
+            }
+            let Some(info) = &info else { continue };
+            let l = line.trim();
+            let l = l.strip_prefix("$ ").unwrap_or(l);
+            let l = l.split(" #").next().unwrap().trim();
+            let rest = if let Some(r) = l.strip_prefix("rotorvib ") {
+                r
+            } else if let Some(r) = l.strip_prefix("cargo run --release -- ") {
+                r
+            } else {
+                continue;
+            };
+            // A diagram's `rotorvib (crates/cli)` is no command: a subcommand is a lower-case word.
+            let sub = rest.split_whitespace().next().unwrap_or("");
+            if sub.is_empty() || !sub.chars().all(|c| c.is_ascii_lowercase() || c == '-') {
+                continue;
+            }
+            let words: Vec<&str> = info.split_whitespace().collect();
+            out.push(Shown {
+                file: path.file_name().unwrap().to_string_lossy().into_owned(),
+                line: i + 1,
+                runnable: words.first() == Some(&"sh") && !words.contains(&"norun"),
+                args: rest.split_whitespace().map(String::from).collect(),
+            });
+        }
+    }
+    out
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), &target).unwrap();
+        }
+    }
+}
+
+#[test]
+fn every_command_in_the_docs_parses_and_the_runnable_ones_run() {
+    let shown = shown_commands();
+    assert!(
+        shown.iter().filter(|s| s.runnable).count() >= 2,
+        "the docs show runnable commands"
+    );
+    let work = tempfile::tempdir().unwrap();
+    copy_dir(&repo().join("scenarios"), &work.path().join("scenarios"));
+    let mut bad = Vec::new();
+    for s in &shown {
+        let place = format!("docs/{}:{}", s.file, s.line);
+        let sub = &s.args[0];
+        let help = bin().args([sub.as_str(), "--help"]).output().unwrap();
+        if !help.status.success() {
+            bad.push(format!("{place}: no subcommand '{sub}'"));
+            continue;
+        }
+        let help = String::from_utf8_lossy(&help.stdout).into_owned();
+        for flag in s.args.iter().filter(|a| a.starts_with("--")) {
+            let name = flag.split('=').next().unwrap().trim_end_matches(']');
+            if !help.contains(name) {
+                bad.push(format!("{place}: '{sub}' has no flag {name}"));
+            }
+        }
+        if s.runnable {
+            let o = bin()
+                .args(&s.args)
+                .current_dir(work.path())
+                .output()
+                .unwrap();
+            if !o.status.success() {
+                bad.push(format!(
+                    "{place}: `rotorvib {}` failed: {}",
+                    s.args.join(" "),
+                    String::from_utf8_lossy(&o.stderr)
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// The rows `| set | J | J₀ | PI | added mass | … |` of the tables that follow `heading`.
+fn table_rows(text: &str, after: &str) -> Vec<Vec<String>> {
+    let start = text.find(after).expect("the table's heading");
+    let mut rows = Vec::new();
+    let mut in_table = false;
+    for line in text[start..].lines() {
+        if line.starts_with("| set | J") {
+            in_table = true;
+            continue;
+        }
+        if in_table {
+            if !line.starts_with('|') {
+                break;
+            }
+            if line.starts_with("|---") {
+                continue;
+            }
+            rows.push(
+                line.trim_matches('|')
+                    .split('|')
+                    .map(|c| c.trim().to_string())
+                    .collect(),
+            );
+        }
+    }
+    rows
+}
+
+#[test]
+fn the_example_tables_match_a_fresh_run() {
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("out");
+    let o = bin()
+        .arg("run")
+        .arg(repo().join("scenarios/generic-5-blade.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let records = summary["analyses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["name"] == "nb-response")
+        .unwrap()["records"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let text = std::fs::read_to_string(repo().join("docs/examples.md")).unwrap();
+    let msa = "msa1+msa2+msa3+msa4";
+    let sets = [
+        ("MSA", msa.to_string()),
+        ("DAVI", "davi".to_string()),
+        ("MVA", "mva".to_string()),
+        ("MSA+MVA", format!("{msa}+mva")),
+    ];
+    let mut checked = 0;
+    let tables = [
+        ("vertical", "**Vertical hub force**"),
+        ("in-plane", "**In-plane hub force**"),
+    ];
+    for (case, heading) in tables {
+        for row in table_rows(&text, heading) {
+            let (_, devices) = sets
+                .iter()
+                .find(|(n, _)| *n == row[0])
+                .expect("a known set");
+            let r = records
+                .iter()
+                .find(|r| {
+                    r["load_case"] == case
+                        && r["devices"]
+                            .as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|d| d.as_str().unwrap())
+                            .collect::<Vec<_>>()
+                            .join("+")
+                            == *devices
+                })
+                .unwrap_or_else(|| panic!("no record {case} / {devices}"));
+            let pi = format!("{:+.2} %", r["pi_percent"].as_f64().unwrap()).replace("+-", "-");
+            let pi_doc = row[3].replace('−', "-");
+            assert_eq!(pi_doc, pi, "docs/examples.md {case} {}: PI", row[0]);
+            let mass = format!("{:.2} kg", r["added_mass_kg"].as_f64().unwrap());
+            assert_eq!(
+                row[4], mass,
+                "docs/examples.md {case} {}: added mass",
+                row[0]
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 8, "both tables of four sets were compared");
+}
