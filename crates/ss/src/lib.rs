@@ -36,8 +36,8 @@ pub use blocks::{
 pub use channel::{Channel, Quantity};
 pub use error::SsError;
 pub use freqresp::{
-    FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE, Parallelism,
-    PathChoice, Pole, PrepReport,
+    AccuracyCheck, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE,
+    Parallelism, PathChoice, Pole, PrepReport,
 };
 pub use interconnect::{
     ClosedResponse, FeedbackSign, ILL_POSED_RCOND, LoopBlocks, append, feedback, parallel, series,

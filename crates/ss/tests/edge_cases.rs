@@ -257,36 +257,59 @@ fn ill_conditioned_eigenbasis_takes_an_accurate_kernel() {
         let s = c64::new(0.0, w);
         (c64::new(1.0, 0.0) + (s + 0.5 + d) * 0.3) / ((s + 0.5) * (s + 0.5 + d) * (s + 2.0))
     };
-    let reference =
-        FrequencyResponse::prepare(&sys, &FrfOptions::forced(FrfPath::DenseLu)).unwrap();
-    let auto = FrequencyResponse::prepare(&sys, &FrfOptions::auto()).unwrap();
+    let grid: Vec<f64> = (0..50).map(|k| 0.01 * 1.2f64.powi(k)).collect();
+    let opts = |p: Option<FrfPath>| {
+        p.map_or_else(FrfOptions::auto, FrfOptions::forced)
+            .with_band(&grid)
+    };
+    let reference = FrequencyResponse::prepare(&sys, &opts(Some(FrfPath::DenseLu))).unwrap();
+    let auto = FrequencyResponse::prepare(&sys, &opts(None)).unwrap();
     assert_ne!(auto.path(), FrfPath::Modal);
-    assert_ne!(auto.path(), FrfPath::Eigen, "{:?}", auto.report());
-    let forced = FrequencyResponse::prepare(&sys, &FrfOptions::forced(FrfPath::Eigen)).unwrap();
+    let forced = FrequencyResponse::prepare(&sys, &opts(Some(FrfPath::Eigen))).unwrap();
     let kappa_eigen = forced.report().eigvec_condition.unwrap();
     assert!(kappa_eigen > 1e5, "κ(T) = {kappa_eigen:e}");
+    let peak = grid.iter().map(|&w| exact(w).norm()).fold(0.0, f64::max);
     let mut worst_auto = 0.0f64;
     let mut worst_ref = 0.0f64;
     let mut worst_eigen = 0.0f64;
-    for k in 0..50 {
-        let w = 0.01 * 1.2f64.powi(k);
+    for &w in &grid {
         let e = exact(w);
-        let rel = |g: c64| (g - e).norm() / e.norm();
-        worst_auto = worst_auto.max(rel(auto.eval(w).unwrap()[(0, 0)]));
-        worst_ref = worst_ref.max(rel(reference.eval(w).unwrap()[(0, 0)]));
-        worst_eigen = worst_eigen.max(rel(forced.eval(w).unwrap()[(0, 0)]));
+        let err = |g: c64| (g - e).norm() / peak;
+        worst_auto = worst_auto.max(err(auto.eval(w).unwrap()[(0, 0)]));
+        worst_ref = worst_ref.max(err(reference.eval(w).unwrap()[(0, 0)]));
+        worst_eigen = worst_eigen.max(err(forced.eval(w).unwrap()[(0, 0)]));
     }
-    // The automatic kernel is as good as the dense LU (both at rounding level); the eigen
-    // kernel's error is bounded by ε·κ(T), a few digits lost.
+    // The dense LU is at rounding level; the eigen kernel's error is bounded by ε·κ(T). The
+    // automatic choice, decided by the measured error and not by κ, keeps the error within the
+    // check tolerance of the peak whichever kernel it takes.
     assert!(worst_ref < 1e-13, "dense LU {worst_ref:e}");
-    assert!(
-        worst_auto < 1e-12,
-        "auto ({:?}) {worst_auto:e}",
-        auto.path()
-    );
     assert!(
         worst_eigen < 10.0 * f64::EPSILON * kappa_eigen,
         "eigen {worst_eigen:e} with κ = {kappa_eigen:e}"
+    );
+    assert!(
+        worst_auto < 1e-9,
+        "auto ({:?}) {worst_auto:e}",
+        auto.report()
+    );
+    // The check of the forced eigen kernel measures its error: the estimate is of the size of
+    // the true error at the check frequencies (first-order refinement), never far below it.
+    let chk = forced.report().check.clone().unwrap();
+    let mut true_at_checks = 0.0f64;
+    for &w in &chk.omegas_rad_s {
+        let e = exact(w);
+        true_at_checks = true_at_checks.max((forced.eval(w).unwrap()[(0, 0)] - e).norm());
+    }
+    let peak_checks = chk
+        .omegas_rad_s
+        .iter()
+        .map(|&w| exact(w).norm())
+        .fold(0.0, f64::max);
+    let true_rel = true_at_checks / peak_checks;
+    assert!(
+        chk.error >= 0.1 * true_rel - 1e-15 && chk.error <= 10.0 * true_rel + 1e-15,
+        "check {:e} against the true error {true_rel:e}",
+        chk.error
     );
 }
 
