@@ -233,7 +233,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let t0 = Instant::now();
-    let frf = FrequencyResponse::prepare(&sys, &path_choice)?;
+    let frf = FrequencyResponse::prepare(&sys, &path_choice.with_band(&omegas))?;
     let t_prep = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let grid = if threads == 1 {
@@ -288,11 +288,10 @@ fn report(
         sys.n_outputs(),
         grid.omegas_rad_s().len()
     );
-    let cond = rep
-        .eigvec_condition
-        .map(|k| format!(", eigenvector basis condition {k:.3e}"))
-        .unwrap_or_default();
-    println!("path: {}{cond}", rep.path.name());
+    println!("path: {}", path_line(rep));
+    for c in &rep.refused {
+        println!("  refused {}: {}", c.path.name(), check_line(c));
+    }
     if let Some(why) = &rep.fallback_reason {
         println!("  (left the eigen path: {why})");
     }
@@ -331,4 +330,49 @@ fn report(
         out.display(),
         nf * sys.n_outputs() * sys.n_inputs()
     );
+}
+
+/// `eigen, check error 3.1e-12 of the channel peak (tolerance 1e-9) at 9 frequencies …`.
+fn path_line(rep: &rotorvib_ss::PrepReport) -> String {
+    let mut line = rep.path.name().to_string();
+    match &rep.check {
+        Some(c) => {
+            line.push_str(", ");
+            line.push_str(&check_line(c));
+        }
+        None => line.push_str(", exact by construction (no check needed)"),
+    }
+    if let Some(k) = rep.cluster_size {
+        line.push_str(&format!("; dense cluster of {k} states"));
+    }
+    if let Some(k) = rep.eigvec_condition {
+        line.push_str(&format!("; basis condition estimate {k:.3e} (a hint only)"));
+    }
+    line
+}
+
+fn check_line(c: &rotorvib_ss::AccuracyCheck) -> String {
+    let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+    let list: Vec<String> = c
+        .omegas_rad_s
+        .iter()
+        .map(|&w| format!("{:.4}", hz(w)))
+        .collect();
+    let mut s = format!(
+        "check error {:.2e} of the channel peak (rounding floor {:.2e}; beyond 3 floors {:.2e}, tolerance {:.0e}; worst at {:.4} Hz) at {} frequencies [{}] Hz",
+        c.error,
+        c.rounding_floor,
+        c.excess,
+        c.tolerance,
+        hz(c.worst_omega_rad_s),
+        c.omegas_rad_s.len(),
+        list.join(", ")
+    );
+    if let (Some(below), Some(after)) = (c.repaired_below_rad_s, c.error_after_repair) {
+        s.push_str(&format!(
+            "; repaired by one refinement step below {:.4} Hz, error after repair {after:.2e}",
+            hz(below)
+        ));
+    }
+    s
 }

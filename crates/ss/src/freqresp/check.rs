@@ -64,6 +64,10 @@ pub(super) struct Refined {
     pub(super) steps: Vec<Vec<Mat<c64>>>,
     /// The response after all steps.
     pub(super) g: Vec<Mat<c64>>,
+    /// The rounding floor of the first correction, per frequency (when asked for): the
+    /// correction a residual made only of rounding errors of size
+    /// `ε(|B| + |ω||X| + |A||X|)` would give.
+    pub(super) floor: Option<Vec<Mat<c64>>>,
 }
 
 impl Refiner {
@@ -83,6 +87,7 @@ impl Refiner {
         d: &Mat<f64>,
         omegas: &[f64],
         steps: usize,
+        with_floor: bool,
     ) -> Refined {
         let n = self.a.nrows();
         let m = self.b.ncols();
@@ -123,7 +128,8 @@ impl Refiner {
         let g0 = response(&yr, &yi, true);
         let t = self.basis.t();
         let mut all_steps = Vec::with_capacity(steps);
-        for _ in 0..steps {
+        let mut floor = None;
+        for step in 0..steps {
             // X = T Y, residual B − (sI − A) X = B + ωXᵢ + AXᵣ + j(−ωXᵣ + AXᵢ).
             let xr = mat_mul(t.as_ref(), yr.as_ref());
             let xi = mat_mul(t.as_ref(), yi.as_ref());
@@ -154,6 +160,41 @@ impl Refiner {
                     }
                 }
             }
+            if step == 0 && with_floor {
+                // |A|(|Xr| + |Xi|) and the componentwise rounding bound of the residual, with
+                // fixed pseudo-random signs so that its image through the solve is typical.
+                let abs_a = Mat::<f64>::from_fn(n, n, |i, j| self.a[(i, j)].abs());
+                let ax = Mat::<f64>::from_fn(n, cols, |i, c| xr[(i, c)].abs() + xi[(i, c)].abs());
+                let aax = mat_mul(abs_a.as_ref(), ax.as_ref());
+                let mut rng = crate::synth::SplitMix64::new(0x00F1_0012);
+                let eps = f64::EPSILON;
+                let mut nr = Mat::<f64>::zeros(n, cols);
+                for (k, &w) in omegas.iter().enumerate() {
+                    for j in 0..m {
+                        let c = k * m + j;
+                        for i in 0..n {
+                            let sign = if rng.next_u64() & 1 == 0 { 1.0 } else { -1.0 };
+                            nr[(i, c)] = sign
+                                * eps
+                                * (self.b[(i, j)].abs() + w.abs() * ax[(i, c)] + aax[(i, c)]);
+                        }
+                    }
+                }
+                let z = self.basis.solve(nr);
+                let mut fr = Mat::<f64>::zeros(n, cols);
+                let mut fi = Mat::<f64>::zeros(n, cols);
+                for (k, &w) in omegas.iter().enumerate() {
+                    kernel.solve_into(
+                        c64::new(0.0, w),
+                        z.as_ref().subcols(k * m, m),
+                        None,
+                        fr.as_mut().subcols_mut(k * m, m),
+                        fi.as_mut().subcols_mut(k * m, m),
+                        &mut scratch,
+                    );
+                }
+                floor = Some(response(&fr, &fi, false));
+            }
             let zr = self.basis.solve(rr);
             let zi = self.basis.solve(ri);
             let mut dyr = Mat::<f64>::zeros(n, cols);
@@ -181,34 +222,69 @@ impl Refiner {
         Refined {
             steps: all_steps,
             g,
+            floor,
         }
     }
 }
 
-/// Per-frequency error of `g` against the corrections `dg`, relative to each channel's peak over
-/// the batch (`peaks`): `max_ij |δG_ij(ω_k)| / peak_ij`.
-pub(super) fn relative_errors(dg: &[Mat<c64>], peaks: &Mat<f64>) -> Vec<f64> {
-    dg.iter()
-        .map(|e| {
-            let mut worst = 0.0f64;
-            for i in 0..e.nrows() {
-                for j in 0..e.ncols() {
-                    let v = e[(i, j)].norm();
-                    if !v.is_finite() {
-                        return f64::INFINITY;
-                    }
-                    if v > 0.0 {
-                        worst = worst.max(v / peaks[(i, j)].max(f64::MIN_POSITIVE));
-                    }
+/// Per-frequency errors relative to each channel's peak over the batch (`peaks`): the size of
+/// the corrections `dg`, `max_ij |δG_ij(ω_k)| / peak_ij`, and their excess over three times
+/// the channel's rounding floor (`floors`, largest over the batch), which no double-precision
+/// solve can resolve: `max_ij (|δG_ij(ω_k)| − 3·floor_ij)⁺ / peak_ij`.
+pub(super) fn relative_errors(
+    dg: &[Mat<c64>],
+    peaks: &Mat<f64>,
+    floors: Option<&Mat<f64>>,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut raw = Vec::with_capacity(dg.len());
+    let mut excess = Vec::with_capacity(dg.len());
+    for e in dg {
+        let (mut worst, mut worst_excess) = (0.0f64, 0.0f64);
+        for i in 0..e.nrows() {
+            for j in 0..e.ncols() {
+                let v = e[(i, j)].norm();
+                let peak = peaks[(i, j)].max(f64::MIN_POSITIVE);
+                if !v.is_finite() {
+                    worst = f64::INFINITY;
+                    worst_excess = f64::INFINITY;
+                    continue;
                 }
+                let fl = floors.map_or(0.0, |f| 3.0 * f[(i, j)]);
+                worst = worst.max(v / peak);
+                worst_excess = worst_excess.max((v - fl).max(0.0) / peak);
             }
-            worst
-        })
-        .collect()
+        }
+        raw.push(worst);
+        excess.push(worst_excess);
+    }
+    (raw, excess)
 }
 
-/// Each channel's largest magnitude over a batch of responses.
+/// Below this fraction of the largest peak in its row or column, a channel is measured against
+/// that fraction instead of its own peak: a coupling that is structurally zero (an input and an
+/// output on unconnected parts of a free-free structure) has no peak to be relative to.
+pub(super) const NEGLIGIBLE_CHANNEL: f64 = 1e-6;
+
+/// Each channel's largest magnitude over a batch of responses, raised to
+/// [`NEGLIGIBLE_CHANNEL`] times the largest peak of its row or column.
 pub(super) fn channel_peaks(g: &[Mat<c64>]) -> Mat<f64> {
+    let (p, m) = g.first().map_or((0, 0), |x| (x.nrows(), x.ncols()));
+    let raw = Mat::from_fn(p, m, |i, j| {
+        g.iter().map(|x| x[(i, j)].norm()).fold(0.0, f64::max)
+    });
+    let row: Vec<f64> = (0..p)
+        .map(|i| (0..m).map(|j| raw[(i, j)]).fold(0.0, f64::max))
+        .collect();
+    let col: Vec<f64> = (0..m)
+        .map(|j| (0..p).map(|i| raw[(i, j)]).fold(0.0, f64::max))
+        .collect();
+    Mat::from_fn(p, m, |i, j| {
+        raw[(i, j)].max(NEGLIGIBLE_CHANNEL * row[i].max(col[j]))
+    })
+}
+
+/// Each channel's largest magnitude (no floor): for the rounding floors.
+pub(super) fn channel_max(g: &[Mat<c64>]) -> Mat<f64> {
     let (p, m) = g.first().map_or((0, 0), |x| (x.nrows(), x.ncols()));
     Mat::from_fn(p, m, |i, j| {
         g.iter().map(|x| x[(i, j)].norm()).fold(0.0, f64::max)

@@ -14,6 +14,7 @@
 use super::FrfScratch;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::{Mat, MatMut, MatRef, Par, c64};
+use pulp::{Simd, WithSimd};
 
 /// Hessenberg kernel: `G(s) = (CQ)(sI − H)⁻¹(QᵀB) + D`.
 #[derive(Debug, Clone)]
@@ -64,15 +65,47 @@ impl HessScratch {
     }
 }
 
-/// `y[..] −= (ar + j·ai)·(pr[..] + j·pi[..])` on split vectors.
-#[inline]
-fn caxpy_neg(yr: &mut [f64], yi: &mut [f64], ar: f64, ai: f64, pr: &[f64], pi: &[f64]) {
+/// `y[..] −= (ar + j·ai)·(pr[..] + j·pi[..])` on split vectors, in the SIMD width of `simd`.
+#[inline(always)]
+fn caxpy_neg<S: Simd>(
+    simd: S,
+    yr: &mut [f64],
+    yi: &mut [f64],
+    ar: f64,
+    ai: f64,
+    pr: &[f64],
+    pi: &[f64],
+) {
     let n = yr.len();
-    let (yi, pr, pi) = (&mut yi[..n], &pr[..n], &pi[..n]);
-    for i in 0..n {
-        let (p_r, p_i) = (pr[i], pi[i]);
-        yr[i] -= ar * p_r - ai * p_i;
-        yi[i] -= ar * p_i + ai * p_r;
+    let (yr_h, yr_t) = S::as_mut_simd_f64s(yr);
+    let (yi_h, yi_t) = S::as_mut_simd_f64s(&mut yi[..n]);
+    let (pr_h, pr_t) = S::as_simd_f64s(&pr[..n]);
+    let (pi_h, pi_t) = S::as_simd_f64s(&pi[..n]);
+    let (var, vai) = (simd.splat_f64s(ar), simd.splat_f64s(ai));
+    for (((y_r, y_i), &p_r), &p_i) in yr_h.iter_mut().zip(yi_h.iter_mut()).zip(pr_h).zip(pi_h) {
+        *y_r = simd.mul_add_f64s(vai, p_i, simd.negate_mul_add_f64s(var, p_r, *y_r));
+        *y_i = simd.negate_mul_add_f64s(vai, p_r, simd.negate_mul_add_f64s(var, p_i, *y_i));
+    }
+    for (((y_r, y_i), &p_r), &p_i) in yr_t.iter_mut().zip(yi_t.iter_mut()).zip(pr_t).zip(pi_t) {
+        *y_r -= ar * p_r - ai * p_i;
+        *y_i -= ar * p_i + ai * p_r;
+    }
+}
+
+/// The solve of [`HessModel::solve_in_place`], dispatched once per frequency to the widest SIMD
+/// instruction set of the machine.
+struct Solve<'a> {
+    model: &'a HessModel,
+    s: c64,
+    m: usize,
+    sc: &'a mut HessScratch,
+}
+
+impl WithSimd for Solve<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        self.model.solve_with(simd, self.s, self.m, self.sc);
     }
 }
 
@@ -154,6 +187,16 @@ impl HessModel {
     /// Solves `(sI − H) X = Z` in place on `sc.xr`, `sc.xi` (m right-hand sides of length n,
     /// stored one after another). `s` must not be an eigenvalue of `H`.
     pub(super) fn solve_in_place(&self, s: c64, m: usize, sc: &mut HessScratch) {
+        pulp::Arch::new().dispatch(Solve {
+            model: self,
+            s,
+            m,
+            sc,
+        });
+    }
+
+    #[inline(always)]
+    fn solve_with<S: Simd>(&self, simd: S, s: c64, m: usize, sc: &mut HessScratch) {
         let n = self.n;
         if n == 0 {
             return;
@@ -198,10 +241,10 @@ impl HessModel {
                 let y = c64::new(xr_j[k], xi_j[k]) * pinv;
                 xr_j[k] = y.re;
                 xi_j[k] = y.im;
-                caxpy_neg(&mut xr_j[..k], &mut xi_j[..k], y.re, y.im, pr, pi);
+                caxpy_neg(simd, &mut xr_j[..k], &mut xi_j[..k], y.re, y.im, pr, pi);
             }
             if l.re != 0.0 || l.im != 0.0 {
-                caxpy_neg(&mut fr[..k], &mut fi[..k], l.re, l.im, pr, pi);
+                caxpy_neg(simd, &mut fr[..k], &mut fi[..k], l.re, l.im, pr, pi);
             }
             // The new carried column is column k−1.
             std::mem::swap(cr, fr);

@@ -48,7 +48,7 @@ pub(crate) use eigen::real_eigen_values;
 
 use crate::{SsError, StateSpace};
 use blockdiag::block_diagonal;
-use check::{Basis, Refiner, channel_peaks, check_frequencies, relative_errors};
+use check::{Basis, Refiner, channel_max, channel_peaks, check_frequencies, relative_errors};
 use dense::DenseModel;
 use eigen::{eigen_kernel, real_evd};
 use faer::prelude::*;
@@ -180,8 +180,16 @@ pub struct AccuracyCheck {
     pub path: FrfPath,
     /// The check frequencies, rad/s.
     pub omegas_rad_s: Vec<f64>,
-    /// The largest error found, relative to the channel's peak at the check frequencies.
+    /// The largest error found (the size of the refinement correction), relative to the
+    /// channel's peak at the check frequencies.
     pub error: f64,
+    /// The rounding floor of that measurement, relative to the channel's peak: what a residual
+    /// made only of rounding errors would show. An error within three floors is as good as any
+    /// double-precision solve of the same problem (the resolvent's own conditioning).
+    pub rounding_floor: f64,
+    /// The verdict's figure: the largest excess of the error over three rounding floors,
+    /// relative to the channel's peak. The kernel passes when it is within `tolerance`.
+    pub excess: f64,
     /// The frequency of that largest error, rad/s.
     pub worst_omega_rad_s: f64,
     /// The tolerance it was held to.
@@ -366,6 +374,8 @@ fn run_check(
         path,
         omegas_rad_s: omegas.to_vec(),
         error: 0.0,
+        rounding_floor: 0.0,
+        excess: 0.0,
         worst_omega_rad_s: omegas.first().copied().unwrap_or(0.0),
         tolerance: tol,
         repaired_below_rad_s: None,
@@ -377,15 +387,27 @@ fn run_check(
             errors: vec![0.0; omegas.len()],
         };
     }
-    let r = refiner.refine(kernel, d, omegas, 1);
+    let r = refiner.refine(kernel, d, omegas, 1, true);
     let peaks = channel_peaks(&r.g);
-    let errors = relative_errors(&r.steps[0], &peaks);
-    for (k, &e) in errors.iter().enumerate() {
-        if e > check.error {
-            check.error = e;
-            check.worst_omega_rad_s = omegas[k];
+    let floors = r.floor.as_ref().map(|f| channel_max(f));
+    let (raw, excess) = relative_errors(&r.steps[0], &peaks, floors.as_ref());
+    if let Some(f) = &floors {
+        let mut worst = 0.0f64;
+        for i in 0..f.nrows() {
+            for j in 0..f.ncols() {
+                worst = worst.max(f[(i, j)] / peaks[(i, j)].max(f64::MIN_POSITIVE));
+            }
         }
+        check.rounding_floor = worst;
     }
+    check.error = raw.iter().copied().fold(0.0, f64::max);
+    check.excess = excess.iter().copied().fold(0.0, f64::max);
+    let by = if check.excess > 0.0 { &excess } else { &raw };
+    let k = (0..by.len())
+        .max_by(|&a, &b| by[a].total_cmp(&by[b]))
+        .unwrap_or(0);
+    check.worst_omega_rad_s = omegas[k];
+    let errors = excess;
     Verdict { check, errors }
 }
 
@@ -406,16 +428,15 @@ fn plan_repair(kernel: &Kernel, refiner: &Refiner, d: &Mat<f64>, v: &Verdict) ->
         f64::INFINITY
     };
     let fw: Vec<f64> = flagged.iter().map(|&k| w[k]).collect();
-    let r = refiner.refine(kernel, d, &fw, 2);
+    let r = refiner.refine(kernel, d, &fw, 2, true);
     // Peaks from every check frequency (the refined values are the better estimate).
-    let all = refiner.refine(kernel, d, w, 1);
+    let all = refiner.refine(kernel, d, w, 1, false);
     let peaks = channel_peaks(&all.g);
-    let after = relative_errors(&r.steps[1], &peaks)
+    let floors = r.floor.as_ref().map(|f| channel_max(f));
+    let after = relative_errors(&r.steps[1], &peaks, floors.as_ref())
+        .1
         .into_iter()
-        .fold(
-            0.0f64,
-            |a, e| if e.is_nan() { f64::INFINITY } else { a.max(e) },
-        );
+        .fold(0.0f64, f64::max);
     (below, after)
 }
 
@@ -554,16 +575,17 @@ impl FrequencyResponse {
                     basis: Basis::General { t: u.clone(), lu },
                 };
                 let v = run_check(FrfPath::Eigen, &kernel, &refiner, &d, &check_w, tol);
-                if forced == Some(FrfPath::Eigen) || v.check.error <= tol {
+                if forced == Some(FrfPath::Eigen) || v.check.excess <= tol {
                     report.path = FrfPath::Eigen;
                     report.check = Some(v.check);
                     return Ok(done(kernel, poles, d, report, None));
                 }
                 reasons.push(format!(
-                    "eigen: check error {:.2e} of the channel peak at {:.4} Hz exceeds {tol:.0e} \
-                     (eigenvector basis condition {kappa:.3e})",
+                    "eigen: check error {:.2e} of the channel peak at {:.4} Hz, {:.2e} beyond the \
+                     rounding floor, exceeds {tol:.0e} (eigenvector basis condition {kappa:.3e})",
                     v.check.error,
-                    v.check.worst_omega_rad_s / (2.0 * std::f64::consts::PI)
+                    v.check.worst_omega_rad_s / (2.0 * std::f64::consts::PI),
+                    v.check.excess,
                 ));
                 report.refused.push(v.check);
             } else {
@@ -591,7 +613,7 @@ impl FrequencyResponse {
                         report.cluster_size = Some(k);
                         report.check = Some(check);
                     };
-                    if v.check.error <= tol {
+                    if v.check.excess <= tol {
                         accept(&mut report, v.check);
                         report.fallback_reason = (!reasons.is_empty()).then(|| reasons.join("; "));
                         return Ok(done(kernel, poles, d, report, None));
@@ -605,9 +627,10 @@ impl FrequencyResponse {
                         return Ok(done(kernel, poles, d, report, Some((refiner, below))));
                     }
                     reasons.push(format!(
-                        "block-diagonal: check error {:.2e} at {:.4} Hz, {after:.2e} after \
-                         refinement, exceeds {tol:.0e}",
+                        "block-diagonal: check error {:.2e} ({:.2e} beyond the rounding floor) at \
+                         {:.4} Hz, {after:.2e} after refinement, exceeds {tol:.0e}",
                         v.check.error,
+                        v.check.excess,
                         v.check.worst_omega_rad_s / (2.0 * std::f64::consts::PI)
                     ));
                     report.refused.push(v.check);
@@ -736,7 +759,9 @@ impl FrequencyResponse {
         if let Some((refiner, below)) = &self.repair
             && omega_rad_s < *below
         {
-            let g = refiner.refine(&self.kernel, &self.d, &[omega_rad_s], 1).g;
+            let g = refiner
+                .refine(&self.kernel, &self.d, &[omega_rad_s], 1, false)
+                .g;
             out.copy_from(g[0].as_ref());
             return Ok(());
         }
@@ -806,7 +831,7 @@ impl FrequencyResponse {
                 let idx: Vec<usize> = (0..w.len()).filter(|&k| w[k] < *below).collect();
                 if !idx.is_empty() {
                     let ws: Vec<f64> = idx.iter().map(|&k| w[k]).collect();
-                    let g = refiner.refine(&self.kernel, &self.d, &ws, 1).g;
+                    let g = refiner.refine(&self.kernel, &self.d, &ws, 1, false).g;
                     for (t, &k) in idx.iter().enumerate() {
                         for i in 0..p {
                             for j in 0..m {
