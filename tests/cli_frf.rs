@@ -235,3 +235,68 @@ fn bad_inputs_fail_with_one_clear_message_and_no_output() {
         &out,
     );
 }
+
+#[test]
+fn out_that_is_an_input_file_is_refused_and_left_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    // A copy of the plant, so that the input overwritten by mistake would be ours.
+    for f in ["A.mtx", "B.mtx", "C.mtx", "D.mtx"] {
+        std::fs::copy(data().join(f), dir.path().join(f)).unwrap();
+    }
+    let b = dir.path().join("B.mtx");
+    let before = std::fs::read(&b).unwrap();
+    let s = |p: PathBuf| p.to_string_lossy().into_owned();
+    // The same file named through another spelling of its folder.
+    let out = dir.path().join(".").join("B.mtx");
+    let o = bin()
+        .args([
+            "frf",
+            "--a",
+            &s(dir.path().join("A.mtx")),
+            "--b",
+            &s(b.clone()),
+        ])
+        .args(["--c", &s(dir.path().join("C.mtx")), "--freq-hz", "1,10,5"])
+        .args(["--out", &s(out)])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("B.mtx") && err.contains("--b") && err.contains("input"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&b).unwrap(), before);
+}
+
+#[test]
+fn npy_output_holds_the_same_response_as_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("frf.csv");
+    let npy = dir.path().join("frf.npy");
+    let run = |out: &Path, extra: &[&str]| {
+        let o = bin()
+            .args(frf_args(dir.path(), out))
+            .args(["--freq-hz", "1,60,7", "--log"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&csv, &[]);
+    run(&npy, &["--format", "npy"]);
+    let rows = read_csv(&csv);
+    let g = rotorvib_io::read_npy(&npy).unwrap();
+    let w = rotorvib_io::read_npy(dir.path().join("frf.omega_rad_s.npy")).unwrap();
+    assert!(g.complex && !w.complex);
+    let (f, p, m) = (g.shape[0], g.shape[1], g.shape[2]);
+    assert_eq!(w.shape, vec![f]);
+    assert_eq!(rows.len(), f * p * m);
+    // The CSV is written in the same order (frequency, output, input), shortest round trip:
+    // the two files hold the very same numbers.
+    for (k, (om, _, _, v)) in rows.iter().enumerate() {
+        assert_eq!(*om, w.data[k / (p * m)]);
+        assert_eq!(v.re, g.data[2 * k]);
+        assert_eq!(v.im, g.data[2 * k + 1]);
+    }
+}

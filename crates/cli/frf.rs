@@ -4,12 +4,11 @@ use crate::output::AtomicFile;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use faer::Mat;
-use rotorvib_io::{Matrix, read_matrix_market};
+use rotorvib_io::{CsvWriter, Matrix, read_matrix_market};
 use rotorvib_ss::{
     Channel, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, Parallelism, Quantity, SsError,
     StateSpace,
 };
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -49,9 +48,79 @@ pub struct FrfArgs {
     /// Kernel: auto, modal, eigen, block-diagonal, hessenberg or dense-lu.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     path: String,
-    /// Output CSV: omega_rad_s,output,input,re,im.
+    /// Output file: CSV (omega_rad_s,output,input,re,im), or with --format npy a NumPy array.
     #[arg(long, value_name = "frf.csv")]
     out: PathBuf,
+    /// Output format: csv, or npy (complex128 array of shape (F, p, m) in OUT, and the
+    /// frequencies in rad/s as a float64 vector in OUT with `.omega_rad_s.npy` for `.npy`).
+    #[arg(long, value_name = "FORMAT", default_value = "csv")]
+    format: String,
+}
+
+/// The files `rotorvib frf` reads, with their roles.
+fn inputs_of(args: &FrfArgs) -> Vec<(&'static str, PathBuf)> {
+    let mut v = vec![
+        ("--a", args.a.clone()),
+        ("--b", args.b.clone()),
+        ("--c", args.c.clone()),
+    ];
+    if let Some(d) = &args.d {
+        v.push(("--d", d.clone()));
+    }
+    if let Some(f) = &args.omega_file {
+        v.push(("--omega-file", f.clone()));
+    }
+    for (flag, names) in [
+        ("--input-names", &args.input_names),
+        ("--output-names", &args.output_names),
+    ] {
+        if let Some(n) = names
+            && !n.contains(',')
+            && Path::new(n).is_file()
+        {
+            v.push((flag, PathBuf::from(n)));
+        }
+    }
+    v
+}
+
+/// The canonical form of a path that may not exist yet (its folder canonicalised).
+fn canonical(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Some(parent.canonicalize().ok()?.join(path.file_name()?))
+}
+
+/// Refuses an output path that is one of the input files.
+fn refuse_overwriting_inputs(args: &FrfArgs, outs: &[PathBuf]) -> Result<()> {
+    for out in outs {
+        let Some(o) = canonical(out) else { continue };
+        for (flag, input) in inputs_of(args) {
+            if canonical(&input).is_some_and(|i| i == o) {
+                bail!(
+                    "the output {} is the input file {} ({flag}): refusing to overwrite an input",
+                    out.display(),
+                    input.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The frequency file written next to an `.npy` output.
+fn omega_path(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = name.strip_suffix(".npy").unwrap_or(&name);
+    out.with_file_name(format!("{stem}.omega_rad_s.npy"))
 }
 
 fn read_real(path: &Path, role: &str) -> Result<Mat<f64>> {
@@ -198,6 +267,16 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
+    let npy = match args.format.as_str() {
+        "csv" => false,
+        "npy" => true,
+        other => bail!("--format: '{other}' is not one of csv, npy"),
+    };
+    let mut outs = vec![args.out.clone()];
+    if npy {
+        outs.push(omega_path(&args.out));
+    }
+    refuse_overwriting_inputs(args, &outs)?;
     let omegas = match (&args.omega_file, &args.freq_hz) {
         (Some(f), _) => read_omega_file(f)?,
         (None, Some(spec)) => parse_grid(spec, args.log)?,
@@ -247,26 +326,60 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     };
     let t_sweep = t1.elapsed().as_secs_f64();
 
-    write_csv(&args.out, &sys, &grid)?;
+    let t2 = Instant::now();
+    if npy {
+        write_npy(&args.out, &omega_path(&args.out), &grid)?;
+    } else {
+        write_csv(&args.out, &sys, &grid)?;
+    }
+    let t_write = t2.elapsed().as_secs_f64();
     report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
+    println!("time: writing {:.3} ms", t_write * 1e3);
+    if npy {
+        println!("wrote {}", omega_path(&args.out).display());
+    }
     Ok(())
+}
+
+fn write_npy(path: &Path, omega_path: &Path, grid: &FrfGrid) -> Result<()> {
+    let (f, p, m) = (grid.omegas_rad_s().len(), grid.n_outputs(), grid.n_inputs());
+    let mut file = AtomicFile::create(path)?;
+    let mut wfile = AtomicFile::create(omega_path)?;
+    rotorvib_io::write_npy_complex(
+        file.writer(),
+        &[f, p, m],
+        grid.as_slice().iter().map(|g| (g.re, g.im)),
+    )
+    .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    rotorvib_io::write_npy_real(wfile.writer(), &[f], grid.omegas_rad_s())
+        .map_err(|e| anyhow!("cannot write {}: {e}", omega_path.display()))?;
+    file.commit()?;
+    wfile.commit()
 }
 
 fn write_csv(path: &Path, sys: &StateSpace, grid: &FrfGrid) -> Result<()> {
     let mut file = AtomicFile::create(path)?;
     {
-        let w = file.writer();
         let err = |e: std::io::Error| anyhow!("cannot write {}: {e}", path.display());
-        writeln!(w, "omega_rad_s,output,input,re,im").map_err(err)?;
+        let mut w = CsvWriter::new(
+            file.writer(),
+            ["omega_rad_s", "output", "input", "re", "im"],
+        )
+        .map_err(err)?;
         for (k, &om) in grid.omegas_rad_s().iter().enumerate() {
             for (i, out) in sys.outputs().iter().enumerate() {
                 for (j, inp) in sys.inputs().iter().enumerate() {
                     let g = grid.get(k, i, j);
-                    writeln!(w, "{om},{},{},{:e},{:e}", out.name, inp.name, g.re, g.im)
-                        .map_err(err)?;
+                    w.real(om).map_err(err)?;
+                    w.text(&out.name);
+                    w.text(&inp.name);
+                    w.real(g.re).map_err(err)?;
+                    w.real(g.im).map_err(err)?;
+                    w.end_row().map_err(err)?;
                 }
             }
         }
+        w.finish().map_err(err)?;
     }
     file.commit()
 }

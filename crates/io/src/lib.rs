@@ -49,6 +49,7 @@ mod error;
 mod mat;
 mod matrix;
 mod mm;
+mod npy;
 mod op4;
 mod table;
 mod text;
@@ -66,11 +67,12 @@ pub use mm::{
     format_matrix_market_sparse, parse_matrix_market, read_matrix_market, read_matrix_market_full,
     read_matrix_market_sparse, write_matrix_market, write_matrix_market_sparse,
 };
+pub use npy::{NpyArray, read_npy, write_npy_complex, write_npy_real};
 pub use op4::{
     Endian, Op4Encoding, Op4Matrix, Op4Precision, Op4Storage, Op4Type, Op4WriteOptions, parse_op4,
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
-pub use table::{CsvCell, CsvTable, write_csv};
+pub use table::{CsvCell, CsvTable, CsvWriter, write_csv};
 pub use uff::{
     FunctionType, Uff58Axis, Uff58Record, UffDirection, format_uff58, parse_uff58, read_uff58,
     write_uff58,

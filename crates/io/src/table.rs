@@ -1,6 +1,7 @@
 //! CSV tables, written with full `f64` precision (RFC 4180 quoting).
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 
 use crate::error::{IoError, Result};
@@ -36,14 +37,120 @@ fn quote(out: &mut String, s: &str) {
     }
 }
 
-/// Shortest round-trip decimal, positional for ordinary magnitudes and with an exponent
-/// otherwise (Rust's `{}` would print 1e-300 with 300 zeros).
+/// Shortest round-trip decimal (Ryū), positional for ordinary magnitudes and with an exponent
+/// otherwise (`1e-300`, not 300 zeros); whole numbers without a trailing `.0`. The caller checks
+/// finiteness.
 pub(crate) fn fmt_real(out: &mut String, v: f64) {
-    let a = v.abs();
-    if a == 0.0 || (1e-5..1e16).contains(&a) {
-        let _ = write!(out, "{v}");
-    } else {
-        let _ = write!(out, "{v:e}");
+    let mut buf = ryu::Buffer::new();
+    out.push_str(trim_real(buf.format_finite(v)));
+}
+
+fn trim_real(s: &str) -> &str {
+    s.strip_suffix(".0").unwrap_or(s)
+}
+
+/// A buffered CSV writer that streams rows to `W` (a file, a pipe), formatting reals as
+/// [`CsvCell::Real`] does: for tables too large to hold as a [`CsvTable`] (a frequency response
+/// of millions of rows). Each row is assembled in a reused line buffer and written in one call.
+///
+/// ```
+/// use rotorvib_io::CsvWriter;
+/// let mut w = CsvWriter::new(Vec::new(), ["omega_rad_s", "output", "re"]).unwrap();
+/// w.real(6.25).unwrap();
+/// w.text("y1");
+/// w.real(-1.5e-12).unwrap();
+/// w.end_row().unwrap();
+/// assert_eq!(String::from_utf8(w.finish().unwrap()).unwrap(), "omega_rad_s,output,re\n6.25,y1,-1.5e-12\n");
+/// ```
+#[derive(Debug)]
+pub struct CsvWriter<W: std::io::Write> {
+    out: std::io::BufWriter<W>,
+    line: String,
+    cells: usize,
+    columns: usize,
+}
+
+impl<W: std::io::Write> CsvWriter<W> {
+    /// A writer with this header (written at once).
+    ///
+    /// # Errors
+    /// The I/O error of the header.
+    pub fn new<S: AsRef<str>>(
+        out: W,
+        header: impl IntoIterator<Item = S>,
+    ) -> std::io::Result<Self> {
+        let mut w = CsvWriter {
+            out: std::io::BufWriter::with_capacity(1 << 20, out),
+            line: String::with_capacity(256),
+            cells: 0,
+            columns: 0,
+        };
+        for h in header {
+            w.text(h.as_ref());
+        }
+        w.columns = w.cells;
+        w.end_row()?;
+        Ok(w)
+    }
+
+    fn sep(&mut self) {
+        if self.cells > 0 {
+            self.line.push(',');
+        }
+        self.cells += 1;
+    }
+
+    /// A text cell (quoted when needed).
+    pub fn text(&mut self, s: &str) {
+        self.sep();
+        quote(&mut self.line, s);
+    }
+
+    /// A real cell.
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
+    pub fn real(&mut self, v: f64) -> std::io::Result<()> {
+        if !v.is_finite() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("the non-finite value {v} has no CSV spelling"),
+            ));
+        }
+        self.sep();
+        let mut buf = ryu::Buffer::new();
+        self.line.push_str(trim_real(buf.format_finite(v)));
+        Ok(())
+    }
+
+    /// Ends the row.
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a row whose length differs from the header's;
+    /// the I/O error of the write.
+    pub fn end_row(&mut self) -> std::io::Result<()> {
+        if self.columns > 0 && self.cells != self.columns {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "a row has {} cells but the header has {} columns",
+                    self.cells, self.columns
+                ),
+            ));
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())?;
+        self.line.clear();
+        self.cells = 0;
+        Ok(())
+    }
+
+    /// Flushes and returns the destination.
+    ///
+    /// # Errors
+    /// The I/O error of the flush.
+    pub fn finish(self) -> std::io::Result<W> {
+        self.out.into_inner().map_err(|e| e.into_error())
     }
 }
 
@@ -127,4 +234,43 @@ pub fn write_csv(path: impl AsRef<Path>, table: &CsvTable) -> Result<()> {
     let path = path.as_ref();
     let text = table.to_csv_string(path)?;
     write_text(path, &text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reals_round_trip_and_read_as_numbers() {
+        let mut rng = 0x1234_5678_9abc_def0u64;
+        for _ in 0..20_000 {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = f64::from_bits(rng);
+            if !v.is_finite() {
+                continue;
+            }
+            let mut s = String::new();
+            fmt_real(&mut s, v);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+        }
+        for (v, text) in [
+            (1.0, "1"),
+            (0.1, "0.1"),
+            (-2.5e-300, "-2.5e-300"),
+            (0.0, "0"),
+        ] {
+            let mut s = String::new();
+            fmt_real(&mut s, v);
+            assert_eq!(s, text);
+        }
+    }
+
+    #[test]
+    fn a_row_of_the_wrong_length_is_refused() {
+        let mut w = CsvWriter::new(Vec::new(), ["a", "b"]).unwrap();
+        w.text("x");
+        assert!(w.end_row().is_err());
+    }
 }
