@@ -10,7 +10,7 @@ run-example:
 
 # The frequency response of the example plant's matrices.
 frf:
-    cargo run --release -- frf --a scenarios/data/example-plant/A.mtx --b scenarios/data/example-plant/B.mtx --c scenarios/data/example-plant/C.mtx --d scenarios/data/example-plant/D.mtx --input-names scenarios/data/example-plant/inputs.txt --output-names scenarios/data/example-plant/outputs.txt --freq-hz 1,100,400 --log --out results/example-plant-frf/frf.csv
+    cargo run --release -- frf --a scenarios/data/example-plant/A.mtx --b scenarios/data/example-plant/B.mtx --c scenarios/data/example-plant/C.mtx --d scenarios/data/example-plant/D.mtx --input-names scenarios/data/example-plant/inputs.txt --output-names scenarios/data/example-plant/outputs.txt --freq-hz 1,100,400 --log --out results/frf/example-plant.csv
 
 fmt:
     cargo fmt --all

@@ -11,7 +11,9 @@
 //! `cargo bench --bench frequency_response -- 'n=400'`. docs/performance.md holds the table.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use rotorvib_ss::synth::{StructuralSpec, structural};
+use rotorvib_ss::synth::{
+    MckSpec, OutputKind, SecondOrderSpec, StructuralSpec, mck, second_order, structural,
+};
 use rotorvib_ss::{FrequencyResponse, FrfOptions, FrfPath, Parallelism, StateSpace};
 use std::hint::black_box;
 use std::time::Duration;
@@ -164,5 +166,69 @@ fn end_to_end(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, prepare, sweep, end_to_end);
+/// Plants as real exports look (`synth::second_order` behind a basis of condition 10, and the
+/// free-free `synth::mck` in physical coordinates with mixed displacement and acceleration
+/// outputs), n = 100 … 4000: preparation with the accuracy check (automatic kernel, band
+/// 0.5–150 Hz), and the sweep of 1000 ω on that kernel. Filter with e.g. `export/.*n=1000`.
+fn export_plants(c: &mut Criterion) {
+    let pools = [pool(1), pool(2)];
+    let mut g = c.benchmark_group("export");
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
+    let w = grid(1000);
+    for n in [100, 400, 1000, 2000, 4000] {
+        let plants = [
+            (
+                "second-order",
+                second_order(&SecondOrderSpec {
+                    n_states: n,
+                    n_inputs: 6,
+                    n_outputs: 30,
+                    freq_range_hz: (1.0, 100.0),
+                    damping_range: (0.005, 0.03),
+                    rigid_modes: 0,
+                    outputs: OutputKind::Displacement,
+                    basis_condition: 10.0,
+                    seed: 20_261_217,
+                })
+                .expect("an even state count"),
+            ),
+            (
+                "mck-free",
+                mck(&MckSpec {
+                    dofs: n / 2,
+                    n_inputs: 6,
+                    n_outputs: 30,
+                    rigid_modes: 6,
+                    outputs: OutputKind::Mixed,
+                    seed: 20_261_217,
+                })
+                .expect("enough DOFs"),
+            ),
+        ];
+        for (name, sys) in &plants {
+            let opts = FrfOptions::auto().with_band(&w);
+            g.bench_with_input(
+                BenchmarkId::new(format!("{name}/prepare"), format!("n={n}")),
+                sys,
+                |b, s| b.iter(|| FrequencyResponse::prepare(s, &opts).unwrap()),
+            );
+            let frf = FrequencyResponse::prepare(sys, &opts).unwrap();
+            let count = if frf.path() == FrfPath::Hessenberg {
+                20
+            } else {
+                1000
+            };
+            let id = BenchmarkId::new(
+                format!("{name}/sweep-{}/{count}w/2t", frf.path().name()),
+                format!("n={n}"),
+            );
+            g.bench_with_input(id, &frf, |b, f| {
+                b.iter(|| sweep_on(f, &w[..count], 2, &pools))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, prepare, sweep, end_to_end, export_plants);
 criterion_main!(benches);
