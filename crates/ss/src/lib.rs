@@ -43,8 +43,8 @@ pub use closure::{
 };
 pub use error::SsError;
 pub use freqresp::{
-    FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE, Parallelism,
-    PathChoice, Pole, PrepReport,
+    AccuracyCheck, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE,
+    Parallelism, PathChoice, Pole, PrepReport,
 };
 pub use grid::{GridTooLarge, MAX_FREQUENCY_POINTS, MAX_RESPONSE_VALUES, check_frequency_points};
 pub use interconnect::{
