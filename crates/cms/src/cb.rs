@@ -134,25 +134,7 @@ pub struct CbResult {
 pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, CmsError> {
     let name = component.name().to_string();
     let n = component.n_coords();
-    let coords = component.coords().to_vec();
-    // Boundary indices.
-    let mut is_b = vec![false; n];
-    let mut b = Vec::with_capacity(cfg.boundary.len());
-    for &d in &cfg.boundary {
-        let j = component
-            .coord_index(d)
-            .ok_or_else(|| CmsError::UnknownDof {
-                component: name.clone(),
-                dof: d,
-                reason: reason_not_coord(component, d),
-            })?;
-        if !is_b[j] {
-            is_b[j] = true;
-            b.push(j);
-        }
-    }
-    let i: Vec<usize> = (0..n).filter(|&j| !is_b[j]).collect();
-    let (nb, ni) = (b.len(), i.len());
+    let (b, i) = split_boundary(component, &cfg.boundary)?;
     let k = component.k().as_ref();
     let m = component.m().as_ref();
     let kii = sub(k, &i, &i);
@@ -213,6 +195,122 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
     let lam_k: Vec<f64> = eig.lambda[..nk].to_vec();
 
     // Residual vectors.
+    let (loads, mut notes) = residual_loads(component, cfg, &i)?;
+    let (xr, lam_r) = residual_vectors(
+        &name,
+        loads,
+        &|x| chol.solve(x),
+        &|x| &kii * x,
+        &|x| &mii * x,
+        phik.as_ref(),
+        &mut notes,
+    )?;
+    let phiq = join_cols(phik.as_ref(), xr.as_ref());
+    let mut lam = lam_k;
+    lam.extend_from_slice(&lam_r);
+    // Reduced blocks.
+    let kbb = sub(k, &b, &b);
+    let kbi = sub(k, &b, &i);
+    let mbb = sub(m, &b, &b);
+    let mbi = sub(m, &b, &i);
+    let mut kbb_hat = &kbb + &kbi * &psi;
+    linalg::symmetrize(&mut kbb_hat);
+    let mii_psi = &mii * &psi;
+    let mut mbb_hat = &mbb + &mbi * &psi + psi.transpose() * &mib + psi.transpose() * &mii_psi;
+    linalg::symmetrize(&mut mbb_hat);
+    let mqb = phiq.transpose() * (&mib + &mii_psi);
+    let p = boundary_centroid(component, &b).unwrap_or([0.0; 3]);
+    let full_mass = component.rigid_body_vectors(p).map(|rf| {
+        (
+            mass_properties_of(m, rf.as_ref()),
+            component.mass_properties(),
+        )
+    });
+    let parts = ReducedParts {
+        b,
+        i,
+        psi,
+        phiq,
+        lam,
+        n_modes: nk,
+        kbb_hat,
+        mbb_hat,
+        mqb,
+        fixed_interface_freq_hz: all_freq,
+        notes,
+    };
+    let scale = (
+        max_abs(component.k().as_ref()),
+        max_abs(component.m().as_ref()),
+    );
+    let _ = n;
+    finish_reduction(component, cfg, parts, full_mass, scale)
+}
+
+/// The pieces of a Craig–Bampton reduction, however they were computed (dense or sparse).
+pub(crate) struct ReducedParts {
+    /// Boundary coordinate indices, in the order of the reduced model.
+    pub b: Vec<usize>,
+    /// Interior coordinate indices.
+    pub i: Vec<usize>,
+    /// Constraint modes `Ψ = −K_ii⁻¹K_ib` (n_i × n_b).
+    pub psi: Mat<f64>,
+    /// `[Φ_k, X_r]`: kept modes then residual vectors, M_ii-orthonormal (n_i × n_q).
+    pub phiq: Mat<f64>,
+    /// Their (pseudo-)eigenvalues, rad²/s².
+    pub lam: Vec<f64>,
+    /// Number of kept fixed-interface modes (the first columns of `phiq`).
+    pub n_modes: usize,
+    /// `K_bb + K_bi Ψ`.
+    pub kbb_hat: Mat<f64>,
+    /// `M_bb + M_bi Ψ + Ψᵀ M_ib + Ψᵀ M_ii Ψ`.
+    pub mbb_hat: Mat<f64>,
+    /// `[Φ_k, X_r]ᵀ (M_ib + M_ii Ψ)`.
+    pub mqb: Mat<f64>,
+    /// Fixed-interface frequencies computed, Hz (every one for the dense path).
+    pub fixed_interface_freq_hz: Vec<f64>,
+    /// Notes so far.
+    pub notes: Vec<String>,
+}
+
+/// Boundary and interior coordinate indices of `component` for a boundary DOF list.
+pub(crate) fn split_boundary(
+    component: &Component,
+    boundary: &[Dof],
+) -> Result<(Vec<usize>, Vec<usize>), CmsError> {
+    let n = component.n_coords();
+    let index: std::collections::HashMap<Coord, usize> = component
+        .coords()
+        .iter()
+        .enumerate()
+        .map(|(j, c)| (*c, j))
+        .collect();
+    let mut is_b = vec![false; n];
+    let mut b = Vec::with_capacity(boundary.len());
+    for &d in boundary {
+        let j = index
+            .get(&Coord::Physical(d))
+            .copied()
+            .ok_or_else(|| CmsError::UnknownDof {
+                component: component.name().to_string(),
+                dof: d,
+                reason: reason_not_coord(component, d),
+            })?;
+        if !is_b[j] {
+            is_b[j] = true;
+            b.push(j);
+        }
+    }
+    let i: Vec<usize> = (0..n).filter(|&j| !is_b[j]).collect();
+    Ok((b, i))
+}
+
+/// The interior loads `g_i` of the residual DOFs (columns), and notes on the DOFs skipped.
+pub(crate) fn residual_loads(
+    component: &Component,
+    cfg: &CbConfig,
+    i: &[usize],
+) -> Result<(Mat<f64>, Vec<String>), CmsError> {
     let mut notes = Vec::new();
     let mut loads: Vec<Vec<f64>> = Vec::new();
     for &d in &cfg.residual_dofs {
@@ -226,101 +324,128 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         }
         loads.push(gi);
     }
-    let (xr, lam_r) = if loads.is_empty() {
-        (Mat::zeros(ni, 0), Vec::new())
-    } else {
-        let g = Mat::from_fn(ni, loads.len(), |a, c| loads[c][a]);
-        let x_pre = chol.solve(g.as_ref());
-        let nr0 = loads.len();
-        // Static flexibility g_cᵀ K_ii⁻¹ g_c of each load, the scale for "already spanned".
-        let flex = (0..nr0)
-            .map(|c| (0..ni).map(|a| g[(a, c)] * x_pre[(a, c)]).sum::<f64>())
-            .fold(0.0, f64::max);
-        // M-orthogonalise against the kept modes.
-        let x = &x_pre - &phik * (phik.transpose() * &mii * &x_pre);
-        // Directions whose remaining static flexibility xᵀ K x is below 1e-12 of the full one
-        // are already spanned by the kept modes (or by the other vectors): drop them.
-        let mut kx = x.transpose() * &kii * &x;
-        linalg::symmetrize(&mut kx);
-        let ek = kx
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|_| CmsError::Eigen {
-                component: name.clone(),
-            })?;
-        let kept_k: Vec<usize> = (0..nr0).filter(|&a| ek.S()[a] > 1e-12 * flex).collect();
-        let z = &x * Mat::from_fn(nr0, kept_k.len(), |a, c| ek.U()[(a, kept_k[c])]);
-        // M-orthonormalise what is left.
-        let mut mz = z.transpose() * &mii * &z;
-        linalg::symmetrize(&mut mz);
-        let em = mz
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|_| CmsError::Eigen {
-                component: name.clone(),
-            })?;
-        let nz = kept_k.len();
-        let smax = (0..nz).map(|a| em.S()[a]).fold(0.0, f64::max);
-        let keep: Vec<usize> = (0..nz)
-            .filter(|&a| em.S()[a] > 1e-14 * smax && em.S()[a] > 0.0)
-            .collect();
-        if keep.len() < nr0 {
-            notes.push(format!(
-                "{} residual vector(s) dropped: already spanned by the kept modes or by the others",
-                nr0 - keep.len()
-            ));
-        }
-        let w = &z
-            * Mat::from_fn(nz, keep.len(), |a, c| {
-                em.U()[(a, keep[c])] / em.S()[keep[c]].sqrt()
-            });
-        let kw = w.transpose() * &kii * &w;
-        let mut kw = kw;
-        linalg::symmetrize(&mut kw);
-        let e2 = kw
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|_| CmsError::Eigen {
-                component: name.clone(),
-            })?;
-        let xr = &w * e2.U();
-        let lam: Vec<f64> = (0..keep.len()).map(|a| e2.S()[a]).collect();
-        (xr, lam)
-    };
-    let nr = xr.ncols();
-    let nq = nk + nr;
-    let nred = nb + nq;
-    // Interior part of the modal basis: [Φ_k, X_r].
-    let mut phiq = Mat::zeros(ni, nq);
-    for a in 0..ni {
-        for c in 0..nk {
-            phiq[(a, c)] = phik[(a, c)];
-        }
-        for c in 0..nr {
-            phiq[(a, nk + c)] = xr[(a, c)];
-        }
+    let g = Mat::from_fn(i.len(), loads.len(), |a, c| loads[c][a]);
+    Ok((g, notes))
+}
+
+/// Residual vectors for the interior loads `g` (columns): `x = K_ii⁻¹ g`, M-orthogonalised
+/// against the kept modes `phik` (which also makes them K-orthogonal), directions already
+/// spanned dropped (remaining static flexibility `xᵀKx` below 1e-12 of the largest `gᵀK⁻¹g`),
+/// then M-orthonormalised and diagonalised among themselves by a small eigenproblem. Returns
+/// the vectors and their pseudo-eigenvalues; `solve`, `kmul`, `mmul` apply `K_ii⁻¹`, `K_ii`,
+/// `M_ii` to a block of columns.
+pub(crate) fn residual_vectors(
+    name: &str,
+    g: Mat<f64>,
+    solve: &dyn Fn(faer::MatRef<'_, f64>) -> Mat<f64>,
+    kmul: &dyn Fn(faer::MatRef<'_, f64>) -> Mat<f64>,
+    mmul: &dyn Fn(faer::MatRef<'_, f64>) -> Mat<f64>,
+    phik: faer::MatRef<'_, f64>,
+    notes: &mut Vec<String>,
+) -> Result<(Mat<f64>, Vec<f64>), CmsError> {
+    let ni = g.nrows();
+    let nr0 = g.ncols();
+    if nr0 == 0 {
+        return Ok((Mat::zeros(ni, 0), Vec::new()));
     }
+    let eig_err = || CmsError::Eigen {
+        component: name.to_string(),
+    };
+    let x_pre = solve(g.as_ref());
+    // Static flexibility g_cᵀ K_ii⁻¹ g_c of each load, the scale for "already spanned".
+    let flex = (0..nr0)
+        .map(|c| (0..ni).map(|a| g[(a, c)] * x_pre[(a, c)]).sum::<f64>())
+        .fold(0.0, f64::max);
+    // M-orthogonalise against the kept modes.
+    let x = &x_pre - phik * (phik.transpose() * mmul(x_pre.as_ref()));
+    // Directions whose remaining static flexibility xᵀ K x is below 1e-12 of the full one
+    // are already spanned by the kept modes (or by the other vectors): drop them.
+    let mut kx = x.transpose() * kmul(x.as_ref());
+    linalg::symmetrize(&mut kx);
+    let ek = kx.self_adjoint_eigen(Side::Lower).map_err(|_| eig_err())?;
+    let kept_k: Vec<usize> = (0..nr0).filter(|&a| ek.S()[a] > 1e-12 * flex).collect();
+    let z = &x * Mat::from_fn(nr0, kept_k.len(), |a, c| ek.U()[(a, kept_k[c])]);
+    // M-orthonormalise what is left.
+    let mut mz = z.transpose() * mmul(z.as_ref());
+    linalg::symmetrize(&mut mz);
+    let em = mz.self_adjoint_eigen(Side::Lower).map_err(|_| eig_err())?;
+    let nz = kept_k.len();
+    let smax = (0..nz).map(|a| em.S()[a]).fold(0.0, f64::max);
+    let keep: Vec<usize> = (0..nz)
+        .filter(|&a| em.S()[a] > 1e-14 * smax && em.S()[a] > 0.0)
+        .collect();
+    if keep.len() < nr0 {
+        notes.push(format!(
+            "{} residual vector(s) dropped: already spanned by the kept modes or by the others",
+            nr0 - keep.len()
+        ));
+    }
+    let w = &z
+        * Mat::from_fn(nz, keep.len(), |a, c| {
+            em.U()[(a, keep[c])] / em.S()[keep[c]].sqrt()
+        });
+    let mut kw = w.transpose() * kmul(w.as_ref());
+    linalg::symmetrize(&mut kw);
+    let e2 = kw.self_adjoint_eigen(Side::Lower).map_err(|_| eig_err())?;
+    let xr = &w * e2.U();
+    let lam: Vec<f64> = (0..keep.len()).map(|a| e2.S()[a]).collect();
+    Ok((xr, lam))
+}
+
+fn join_cols(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let (na, nb) = (a.ncols(), b.ncols());
+    Mat::from_fn(a.nrows(), na + nb, |r, c| {
+        if c < na { a[(r, c)] } else { b[(r, c - na)] }
+    })
+}
+
+/// Builds the reduced component, the transformation and the checks from the pieces.
+/// `full_mass` is the rigid-body mass of the unreduced component about the boundary centroid
+/// and about the origin (`None` without geometry); `scale` is `(max|K|, max|M|)` of it.
+pub(crate) fn finish_reduction(
+    component: &Component,
+    cfg: &CbConfig,
+    parts: ReducedParts,
+    full_mass: Option<(MassProperties, Option<MassProperties>)>,
+    scale: (f64, f64),
+) -> Result<CbResult, CmsError> {
+    let ReducedParts {
+        b,
+        i,
+        psi,
+        phiq,
+        lam,
+        n_modes: nk,
+        kbb_hat,
+        mbb_hat,
+        mqb,
+        fixed_interface_freq_hz: all_freq,
+        notes,
+    } = parts;
+    let name = component.name().to_string();
+    let coords = component.coords().to_vec();
+    let n = coords.len();
+    let (nb, nq) = (b.len(), phiq.ncols());
+    let nr = nq - nk;
+    let nred = nb + nq;
+    let ref_point = boundary_centroid(component, &b);
     // Transformation T (n × nred), in the component's coordinate order.
     let mut t = Mat::zeros(n, nred);
     for (c, &jb) in b.iter().enumerate() {
         t[(jb, c)] = 1.0;
     }
-    for (a, &ji) in i.iter().enumerate() {
-        for c in 0..nb {
+    for c in 0..nb {
+        for (a, &ji) in i.iter().enumerate() {
             t[(ji, c)] = psi[(a, c)];
         }
-        for c in 0..nq {
+    }
+    for c in 0..nq {
+        for (a, &ji) in i.iter().enumerate() {
             t[(ji, nb + c)] = phiq[(a, c)];
         }
     }
-    // Reduced blocks.
-    let kbb = sub(k, &b, &b);
-    let kbi = sub(k, &b, &i);
-    let mbb = sub(m, &b, &b);
-    let mbi = sub(m, &b, &i);
-    let mut kbb_hat = &kbb + &kbi * &psi;
-    linalg::symmetrize(&mut kbb_hat);
-    let mii_psi = &mii * &psi;
-    let mut mbb_hat = &mbb + &mbi * &psi + psi.transpose() * &mib + psi.transpose() * &mii_psi;
-    linalg::symmetrize(&mut mbb_hat);
-    let mqb = phiq.transpose() * (&mib + &mii_psi);
+    drop(psi);
+    drop(phiq);
     let mut kr = Mat::zeros(nred, nred);
     let mut mr = Mat::zeros(nred, nred);
     for r in 0..nb {
@@ -330,7 +455,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         }
     }
     for q in 0..nq {
-        kr[(nb + q, nb + q)] = if q < nk { lam_k[q] } else { lam_r[q - nk] };
+        kr[(nb + q, nb + q)] = lam[q];
         mr[(nb + q, nb + q)] = 1.0;
         for c in 0..nb {
             mr[(nb + q, c)] = mqb[(q, c)];
@@ -382,11 +507,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         notes,
     };
     let p = ref_point.unwrap_or([0.0; 3]);
-    if let (Some(rf), Some(rr)) = (
-        component.rigid_body_vectors(p),
-        reduced.rigid_body_vectors(p),
-    ) {
-        let fm = mass_properties_of(m, rf.as_ref());
+    if let (Some((fm, fm_origin)), Some(rr)) = (full_mass, reduced.rigid_body_vectors(p)) {
         let rm = mass_properties_of(reduced.m.as_ref(), rr.as_ref());
         let mut num = 0.0f64;
         let mut den = 0.0f64;
@@ -399,7 +520,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         check.rigid_mass_rel_error = Some(if den > 0.0 { num / den } else { num });
         check.reduced_rigid_body_residual = Some(rigid_residual(reduced.k.as_ref(), rr.as_ref()));
         // Report mass properties about the origin, as Component::mass_properties does.
-        check.full_mass = component.mass_properties();
+        check.full_mass = fm_origin;
         check.reduced_mass = reduced.mass_properties();
         // Effective modal mass: L = M̂_qb R_b.
         let rb = Mat::from_fn(nb, 6, |a, c| rr[(a, c)]);
@@ -418,10 +539,9 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
                 };
                 cum[c] += frac[c];
             }
-            let lam = if q < nk { lam_k[q] } else { lam_r[q - nk] };
             check.effective_mass.push(EffectiveMassRow {
                 coord: reduced.coords[nb + q],
-                freq_hz: lam.max(0.0).sqrt() / (2.0 * PI),
+                freq_hz: lam[q].max(0.0).sqrt() / (2.0 * PI),
                 effective_mass: eff,
                 fraction: frac,
                 cumulative_fraction: cum,
@@ -436,8 +556,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
     let red_eig = match gen_eig(reduced.k.as_ref(), reduced.m.as_ref(), &name, &rl) {
         Ok(e) => e,
         Err(CmsError::Singular { .. }) => {
-            let kmax = max_abs(component.k().as_ref());
-            let mmax = max_abs(component.m().as_ref()).max(f64::MIN_POSITIVE);
+            let (kmax, mmax) = (scale.0, scale.1.max(f64::MIN_POSITIVE));
             let delta = 1e3 * f64::EPSILON * (reduced.k.nrows() as f64) * kmax / mmax;
             let shifted = &reduced.k + &reduced.m * faer::Scale(delta);
             let mut e = gen_eig(shifted.as_ref(), reduced.m.as_ref(), &name, &rl)?;
@@ -458,7 +577,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         .iter()
         .filter(|&&f| f < cfg.rigid_threshold_hz)
         .count();
-    let residual_freq_hz = lam_r
+    let residual_freq_hz = lam[nk..]
         .iter()
         .map(|&l| l.max(0.0).sqrt() / (2.0 * PI))
         .collect();
@@ -473,7 +592,7 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
     })
 }
 
-fn max_abs(a: faer::MatRef<'_, f64>) -> f64 {
+pub(crate) fn max_abs(a: faer::MatRef<'_, f64>) -> f64 {
     let mut m = 0.0f64;
     for j in 0..a.ncols() {
         for i in 0..a.nrows() {
@@ -499,7 +618,7 @@ fn reason_not_coord(component: &Component, d: Dof) -> String {
     }
 }
 
-fn boundary_centroid(component: &Component, b: &[usize]) -> Option<[f64; 3]> {
+pub(crate) fn boundary_centroid(component: &Component, b: &[usize]) -> Option<[f64; 3]> {
     let mut s = [0.0; 3];
     let mut cnt = 0usize;
     let mut grids: Vec<u64> = b

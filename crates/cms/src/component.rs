@@ -170,6 +170,45 @@ pub(crate) fn asymmetry(a: MatRef<'_, f64>) -> (f64, usize, usize) {
     worst
 }
 
+/// Checks a DOF map of `n` rows (length, component 1–6, no repeats) and the node list (no
+/// repeated id); returns the node coordinates by id.
+pub(crate) fn check_dofs_and_nodes(
+    n: usize,
+    dofs: &[Dof],
+    nodes: &[Node],
+) -> Result<BTreeMap<u64, [f64; 3]>, CmsError> {
+    if dofs.len() != n {
+        return Err(CmsError::DofMap {
+            reason: format!("{} entries for a {n}x{n} matrix", dofs.len()),
+        });
+    }
+    let mut seen = HashMap::new();
+    for (i, d) in dofs.iter().enumerate() {
+        if !(1..=6).contains(&d.component) {
+            return Err(CmsError::DofMap {
+                reason: format!(
+                    "row {}: component {} of grid {} is outside 1-6",
+                    i + 1,
+                    d.component,
+                    d.grid
+                ),
+            });
+        }
+        if let Some(prev) = seen.insert(*d, i) {
+            return Err(CmsError::DofMap {
+                reason: format!("dof {d} appears on rows {} and {}", prev + 1, i + 1),
+            });
+        }
+    }
+    let mut geo = BTreeMap::new();
+    for nd in nodes {
+        if geo.insert(nd.id, nd.xyz_m).is_some() {
+            return Err(CmsError::DuplicateNode { id: nd.id });
+        }
+    }
+    Ok(geo)
+}
+
 /// Relative asymmetry above which given matrices are rejected rather than symmetrized.
 pub(crate) const ASYMMETRY_TOL: f64 = 1e-6;
 
@@ -225,35 +264,7 @@ impl Component {
                 expected: format!("{n}x{n} (the size of K)"),
             });
         }
-        if dofs.len() != n {
-            return Err(CmsError::DofMap {
-                reason: format!("{} entries for a {n}x{n} matrix", dofs.len()),
-            });
-        }
-        let mut seen = HashMap::new();
-        for (i, d) in dofs.iter().enumerate() {
-            if !(1..=6).contains(&d.component) {
-                return Err(CmsError::DofMap {
-                    reason: format!(
-                        "row {}: component {} of grid {} is outside 1-6",
-                        i + 1,
-                        d.component,
-                        d.grid
-                    ),
-                });
-            }
-            if let Some(prev) = seen.insert(*d, i) {
-                return Err(CmsError::DofMap {
-                    reason: format!("dof {d} appears on rows {} and {}", prev + 1, i + 1),
-                });
-            }
-        }
-        let mut geo = BTreeMap::new();
-        for nd in nodes {
-            if geo.insert(nd.id, nd.xyz_m).is_some() {
-                return Err(CmsError::DuplicateNode { id: nd.id });
-            }
-        }
+        let geo = check_dofs_and_nodes(n, &dofs, nodes)?;
         let rows: Vec<Vec<(usize, f64)>> = (0..n).map(|i| vec![(i, 1.0)]).collect();
         let status = vec![DofStatus::Kept; n];
         Component::prepare(

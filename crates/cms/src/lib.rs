@@ -51,10 +51,13 @@ mod dof;
 mod elements;
 mod error;
 mod export;
+mod lanczos;
 mod linalg;
 mod model;
 mod modes;
 pub mod rotor;
+mod sparse_cb;
+mod spfactor;
 mod system;
 
 pub use cb::{
@@ -69,13 +72,18 @@ pub use export::{
     export_state_space,
 };
 pub use model::{
-    Beam, Bushing, BushingLocation, LumpedMass, Model, Rbe2, Rod, RodMass, RodStiffness, Spc,
+    Beam, Bushing, BushingLocation, LumpedMass, Model, Rbe2, Rod, RodMass, RodStiffness,
+    SparseMatrices, Spc,
 };
 pub use modes::{Modes, ModesConfig, normal_modes};
 pub use rotor::{
     BladeInertiaAtHub, BladeMotion, BladeProperties, ColemanTransform, DofLoad, DofOutput, HubDofs,
     MultibladeCoordinate, MultibladeHarmonic, RotationSense, RotorChannelNames, RotorConfig,
     RotorError, RotorModel, SecondOrderModel, coleman_transform, multiblade_harmonics,
+};
+pub use sparse_cb::{
+    CbStage, DENSE_CB_MAX_DOFS, SparseCbStats, SparseComponent, craig_bampton_auto,
+    craig_bampton_sparse,
 };
 pub use system::{
     JoinConfig, JoinReport, Joint, NodeMatching, System, TripletStorage, assemble,

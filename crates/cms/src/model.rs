@@ -4,6 +4,7 @@
 use crate::component::{Component, DofStatus};
 use crate::elements::{self, BeamProps, cross3, dot3, norm3, scale3, sub3};
 use crate::{CmsError, ComponentSet, Dof, Node};
+use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 use std::collections::{BTreeMap, HashMap, HashSet};
 
@@ -289,9 +290,85 @@ fn check_nonneg(what: &str, name: &str, v: f64) -> Result<(), CmsError> {
     Ok(())
 }
 
+/// Where element matrices are added: a dense matrix, or triplets (duplicates mean a sum).
+enum Sink {
+    Dense(Mat<f64>),
+    Triplets(Vec<(usize, usize, f64)>),
+}
+
+impl Sink {
+    fn new(n: usize, dense: bool) -> Sink {
+        if dense {
+            Sink::Dense(Mat::zeros(n, n))
+        } else {
+            Sink::Triplets(Vec::new())
+        }
+    }
+
+    fn add(&mut self, i: usize, j: usize, v: f64) {
+        match self {
+            Sink::Dense(a) => a[(i, j)] += v,
+            Sink::Triplets(t) => t.push((i, j, v)),
+        }
+    }
+
+    fn into_dense(self, n: usize) -> Mat<f64> {
+        match self {
+            Sink::Dense(a) => a,
+            Sink::Triplets(t) => {
+                let mut a = Mat::zeros(n, n);
+                for (i, j, v) in t {
+                    a[(i, j)] += v;
+                }
+                a
+            }
+        }
+    }
+
+    fn into_sparse(self, n: usize) -> SparseColMat<usize, f64> {
+        let trip: Vec<Triplet<usize, usize, f64>> = match self {
+            Sink::Dense(a) => {
+                let mut t = Vec::new();
+                for j in 0..n {
+                    for i in 0..n {
+                        if a[(i, j)] != 0.0 {
+                            t.push(Triplet::new(i, j, a[(i, j)]));
+                        }
+                    }
+                }
+                t
+            }
+            Sink::Triplets(t) => t
+                .into_iter()
+                .map(|(i, j, v)| Triplet::new(i, j, v))
+                .collect(),
+        };
+        // Indices come from the model's own DOF numbering, inside 0..n.
+        SparseColMat::try_new_from_triplets(n, n, &trip)
+            .expect("element scatter indices lie inside the matrix")
+    }
+}
+
 struct Scatter {
-    k: Mat<f64>,
-    m: Mat<f64>,
+    k: Sink,
+    m: Sink,
+}
+
+/// Sparse K and M (both triangles stored) with the DOF of each row.
+pub type SparseMatrices = (SparseColMat<usize, f64>, SparseColMat<usize, f64>, Vec<Dof>);
+
+/// A model assembled on its free DOFs, before the component checks.
+struct Assembled {
+    k: Sink,
+    m: Sink,
+    nf: usize,
+    coord_dofs: Vec<Dof>,
+    all_dofs: Vec<Dof>,
+    rows: Vec<Vec<(usize, f64)>>,
+    status: Vec<DofStatus>,
+    geo: BTreeMap<u64, [f64; 3]>,
+    fixed: Vec<Dof>,
+    dependent: Vec<Dof>,
 }
 
 impl Model {
@@ -306,6 +383,34 @@ impl Model {
     /// orientation parallel to a beam axis, asymmetric bushing or inertia, negative mass),
     /// [`CmsError::DoubleConstraint`], [`CmsError::ConstraintCycle`].
     pub fn build(&self, name: &str) -> Result<Component, CmsError> {
+        let a = self.assemble(true)?;
+        Component::prepare(
+            name,
+            a.k.into_dense(a.nf),
+            a.m.into_dense(a.nf),
+            a.coord_dofs,
+            a.all_dofs,
+            a.rows,
+            a.status,
+            a.geo,
+            a.fixed,
+            a.dependent,
+        )
+    }
+
+    /// The assembled K and M on the free DOFs (single-point constraints and rigid-link
+    /// dependent DOFs eliminated, as [`Model::build`] does) as sparse matrices, both triangles
+    /// stored, with the DOF of each row: the form a finite-element program exports for a
+    /// large model (see [`crate::SparseComponent::from_matrices`]).
+    ///
+    /// # Errors
+    /// As [`Model::build`].
+    pub fn sparse_matrices(&self) -> Result<SparseMatrices, CmsError> {
+        let a = self.assemble(false)?;
+        Ok((a.k.into_sparse(a.nf), a.m.into_sparse(a.nf), a.coord_dofs))
+    }
+
+    fn assemble(&self, dense: bool) -> Result<Assembled, CmsError> {
         let mut node_index: HashMap<u64, usize> = HashMap::new();
         let mut geo = BTreeMap::new();
         for (i, nd) in self.nodes.iter().enumerate() {
@@ -450,10 +555,10 @@ impl Model {
             .collect();
         let nf = free.len();
         let mut sc = Scatter {
-            k: Mat::zeros(nf, nf),
-            m: Mat::zeros(nf, nf),
+            k: Sink::new(nf, dense),
+            m: Sink::new(nf, dense),
         };
-        let scatter = |a: &mut Mat<f64>, e: &Mat<f64>, nodes_idx: &[usize]| {
+        let scatter = |a: &mut Sink, e: &Mat<f64>, nodes_idx: &[usize]| {
             let dofs: Vec<usize> = nodes_idx
                 .iter()
                 .flat_map(|&ni| (0..6).map(move |c| 6 * ni + c))
@@ -466,7 +571,7 @@ impl Model {
                     }
                     for &(fa, ca) in &rows[gi] {
                         for &(fb, cb) in &rows[gj] {
-                            a[(fa, fb)] += ca * v * cb;
+                            a.add(fa, fb, ca * v * cb);
                         }
                     }
                 }
@@ -685,8 +790,17 @@ impl Model {
             }
         }
         let coord_dofs: Vec<Dof> = free.iter().map(|&d| all_dofs[d]).collect();
-        Component::prepare(
-            name, sc.k, sc.m, coord_dofs, all_dofs, rows, status, geo, fixed_list, dep_list,
-        )
+        Ok(Assembled {
+            k: sc.k,
+            m: sc.m,
+            nf,
+            coord_dofs,
+            all_dofs,
+            rows,
+            status,
+            geo,
+            fixed: fixed_list,
+            dependent: dep_list,
+        })
     }
 }

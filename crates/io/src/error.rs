@@ -305,6 +305,14 @@ pub enum IoError {
         /// Why not (e.g. `matrix KAA: entry (2, 1) = 3 differs from (1, 2) = 4 but symmetric storage was asked`).
         reason: String,
     },
+    /// A real matrix was asked for ([`crate::read_sparse_real`]) and the file holds complex values.
+    #[error("{}{}: the matrix must be real, the file holds complex values", path.display(), matrix.as_ref().map(|m| format!(", matrix `{m}`")).unwrap_or_default())]
+    NotReal {
+        /// The file.
+        path: PathBuf,
+        /// The matrix of a multi-matrix file.
+        matrix: Option<String>,
+    },
 }
 
 fn fmt_parse(

@@ -50,6 +50,7 @@ mod mat;
 mod matrix;
 mod mm;
 mod op4;
+mod sparse;
 mod table;
 mod text;
 mod uff;
@@ -70,6 +71,7 @@ pub use op4::{
     Endian, Op4Encoding, Op4Matrix, Op4Precision, Op4Storage, Op4Type, Op4WriteOptions, parse_op4,
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
+pub use sparse::{csc_from_triplets, read_sparse_real};
 pub use table::{CsvCell, CsvTable, write_csv};
 pub use uff::{
     FunctionType, Uff58Axis, Uff58Record, UffDirection, format_uff58, parse_uff58, read_uff58,

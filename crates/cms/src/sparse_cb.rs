@@ -1,0 +1,660 @@
+//! Craig–Bampton reduction of a large component whose K and M stay sparse from the files to the
+//! reduced model.
+//!
+//! With boundary b and interior i:
+//!
+//! 1. one fill-reducing (AMD) symbolic analysis of the union pattern of `K_ii` and `M_ii`, and
+//!    one numeric Cholesky factorisation `K_ii = L Lᵀ`;
+//! 2. the constraint modes `Ψ = −K_ii⁻¹ K_ib` by one multi-right-hand-side solve;
+//! 3. the fixed-interface modes by shift-invert block Lanczos on that same factorisation
+//!    (operator `K_ii⁻¹ M_ii`, full reorthogonalisation in M);
+//! 4. a Sturm-sequence check: the inertia of `K_ii − σ M_ii` from a Bunch–Kaufman `L B Lᵀ`,
+//!    σ in the gap above the last kept mode, must count exactly the modes found below σ (a
+//!    missed mode makes the basis grow until it is found);
+//! 5. the reduced pair from sparse–dense products only (`K_bi Ψ`, `M_ii Ψ`, `Φᵀ M_ib`), never
+//!    a dense n × n matrix.
+//!
+//! Memory is `O(nnz(L) + n_i·(modes + boundary + Lanczos basis))`. Components up to
+//! [`DENSE_CB_MAX_DOFS`] coordinates go through the dense [`crate::craig_bampton`] instead
+//! ([`craig_bampton_auto`] chooses).
+
+use crate::cb::{
+    ReducedParts, boundary_centroid, finish_reduction, residual_loads, residual_vectors,
+    split_boundary,
+};
+use crate::component::{ASYMMETRY_TOL, AUTOSPC_TOL, MassProperties};
+use crate::lanczos::{BlockLanczos, LanczosError, true_residual};
+use crate::linalg::{MASSLESS_TOL, rigid_row};
+use crate::spfactor::{Csc, FactorError, SymPair, spmm, spmm_t, sub_dense, sub_sparse};
+use crate::{CbConfig, CbResult, CmsError, Component, Coord, Dof, DofStatus, ModeSelection, Node};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
+use faer::{Mat, MatRef};
+use std::f64::consts::PI;
+
+/// Components with at most this many coordinates are reduced densely by
+/// [`craig_bampton_auto`] (a dense symmetric eigensolver is then faster than Lanczos and gives
+/// every fixed-interface frequency); larger ones by the sparse path.
+pub const DENSE_CB_MAX_DOFS: usize = 2000;
+
+/// Block size of the Lanczos iteration (clusters of up to this many equal eigenvalues are
+/// found in one block; larger ones through the random refill of vanishing directions).
+const LANCZOS_BLOCK: usize = 8;
+
+/// Relative residual `‖K⁻¹M x − θ x‖_M / θ` at which a Ritz pair counts as converged.
+const LANCZOS_TOL: f64 = 1e-11;
+
+/// A component given by sparse K and M (both triangles stored) and a DOF map.
+#[derive(Debug, Clone)]
+pub struct SparseComponent {
+    /// DOF map, geometry and report (its dense K and M are empty).
+    meta: Component,
+    k: Csc,
+    m: Csc,
+}
+
+/// A stage of the sparse reduction, for progress reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CbStage {
+    /// Ordering (AMD), symbolic analysis and Cholesky factorisation of `K_ii`.
+    Factorization,
+    /// `Ψ = −K_ii⁻¹ K_ib`.
+    ConstraintModes,
+    /// Shift-invert block Lanczos (progress: converged modes of those wanted).
+    Lanczos,
+    /// Inertia of `K_ii − σM_ii`.
+    SturmCheck,
+    /// Residual vectors, reduced matrices and checks.
+    Assembly,
+}
+
+impl std::fmt::Display for CbStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CbStage::Factorization => "factorisation",
+            CbStage::ConstraintModes => "constraint modes",
+            CbStage::Lanczos => "Lanczos",
+            CbStage::SturmCheck => "Sturm check",
+            CbStage::Assembly => "assembly",
+        })
+    }
+}
+
+/// What the sparse path did, for the check report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SparseCbStats {
+    /// Interior DOFs.
+    pub n_interior: usize,
+    /// Stored entries of `K_ii` (lower triangle and diagonal, union with `M_ii`'s pattern).
+    pub nnz_interior: usize,
+    /// Stored entries of the Cholesky factor L (after the AMD ordering).
+    pub nnz_factor: usize,
+    /// Size of the final Lanczos basis.
+    pub lanczos_dim: usize,
+    /// Block solves with the factorisation in the Lanczos iteration.
+    pub lanczos_solves: usize,
+    /// The Sturm shift σ, as a frequency `√σ / 2π`, Hz.
+    pub sturm_shift_hz: f64,
+    /// Negative eigenvalues of `K_ii − σ M_ii` (fixed-interface modes below the shift).
+    pub sturm_count: usize,
+    /// Sturm checks made (more than one when a mode had been missed and was then found).
+    pub sturm_checks: usize,
+    /// `max ‖K_ii φ − λ M_ii φ‖ / ‖λ M_ii φ‖` over the kept modes.
+    pub max_mode_residual: f64,
+}
+
+fn nonfinite(name: &'static str, a: SparseColMatRef<'_, usize, f64>) -> Result<(), CmsError> {
+    for j in 0..a.ncols() {
+        for (&i, v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            if !v.is_finite() {
+                return Err(CmsError::NonFinite {
+                    name,
+                    row: i + 1,
+                    col: j + 1,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The transpose of a CSC matrix (sorted columns).
+fn transpose(a: SparseColMatRef<'_, usize, f64>) -> Csc {
+    let (nr, nc) = (a.nrows(), a.ncols());
+    let mut cnt = vec![0usize; nr + 1];
+    for j in 0..nc {
+        for &i in a.row_idx_of_col_raw(j) {
+            cnt[i + 1] += 1;
+        }
+    }
+    for i in 0..nr {
+        cnt[i + 1] += cnt[i];
+    }
+    let nnz = cnt[nr];
+    let mut rows = vec![0usize; nnz];
+    let mut vals = vec![0.0; nnz];
+    let mut next = cnt.clone();
+    for j in 0..nc {
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            rows[next[i]] = j;
+            vals[next[i]] = v;
+            next[i] += 1;
+        }
+    }
+    SparseColMat::new(
+        SymbolicSparseColMat::new_checked(nc, nr, cnt, None, rows),
+        vals,
+    )
+}
+
+/// `(A + Aᵀ)/2` and the largest relative asymmetry `|a_ij − a_ji| / max|a|` with its place.
+fn symmetrized(a: SparseColMatRef<'_, usize, f64>) -> (Csc, f64, usize, usize) {
+    let n = a.ncols();
+    let at = transpose(a);
+    let amax = a.val().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut rows = Vec::with_capacity(a.compute_nnz());
+    let mut vals = Vec::with_capacity(a.compute_nnz());
+    col_ptr.push(0);
+    let mut worst = (0.0f64, 0usize, 0usize);
+    for j in 0..n {
+        let (ar, av) = (a.row_idx_of_col_raw(j), a.val_of_col(j));
+        let (tr, tv) = (at.row_idx_of_col_raw(j), at.val_of_col(j));
+        let (mut x, mut y) = (0, 0);
+        while x < ar.len() || y < tr.len() {
+            let ra = ar.get(x).copied().unwrap_or(usize::MAX);
+            let rt = tr.get(y).copied().unwrap_or(usize::MAX);
+            let r = ra.min(rt);
+            let va = if ra == r { av[x] } else { 0.0 };
+            let vt = if rt == r { tv[y] } else { 0.0 };
+            if ra == r {
+                x += 1;
+            }
+            if rt == r {
+                y += 1;
+            }
+            if amax > 0.0 {
+                let d = (va - vt).abs() / amax;
+                if d > worst.0 {
+                    worst = (d, r.max(j), r.min(j));
+                }
+            }
+            rows.push(r);
+            vals.push(0.5 * (va + vt));
+        }
+        col_ptr.push(rows.len());
+    }
+    let s = SparseColMat::new(
+        SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows),
+        vals,
+    );
+    (s, worst.0, worst.1, worst.2)
+}
+
+fn diagonal(a: SparseColMatRef<'_, usize, f64>) -> Vec<f64> {
+    (0..a.ncols())
+        .map(|j| {
+            let r = a.row_idx_of_col_raw(j);
+            match r.binary_search(&j) {
+                Ok(p) => a.val_of_col(j)[p],
+                Err(_) => 0.0,
+            }
+        })
+        .collect()
+}
+
+impl SparseComponent {
+    /// A component from sparse assembled matrices (both triangles stored, as the sparse
+    /// readers return them), the DOF of each row, and the node coordinates (empty if unknown).
+    /// The checks are those of [`Component::from_matrices`]: shape, finiteness, symmetry to
+    /// 1e-6 relative (the small asymmetry of printed files removed by `(A + Aᵀ)/2` and
+    /// reported), DOFs with neither stiffness nor mass removed and reported; nothing is made
+    /// dense.
+    ///
+    /// # Errors
+    /// As [`Component::from_matrices`].
+    pub fn from_matrices(
+        name: &str,
+        k: SparseColMat<usize, f64>,
+        m: SparseColMat<usize, f64>,
+        dofs: Vec<Dof>,
+        nodes: &[Node],
+    ) -> Result<SparseComponent, CmsError> {
+        let n = k.nrows();
+        if k.ncols() != n {
+            return Err(CmsError::Dimension {
+                name: "K",
+                rows: k.nrows(),
+                cols: k.ncols(),
+                expected: "square".into(),
+            });
+        }
+        if m.nrows() != n || m.ncols() != n {
+            return Err(CmsError::Dimension {
+                name: "M",
+                rows: m.nrows(),
+                cols: m.ncols(),
+                expected: format!("{n}x{n} (the size of K)"),
+            });
+        }
+        let geo = crate::component::check_dofs_and_nodes(n, &dofs, nodes)?;
+        nonfinite("K", k.as_ref())?;
+        nonfinite("M", m.as_ref())?;
+        let (k, ka, ki, kj) = symmetrized(k.as_ref());
+        if ka > ASYMMETRY_TOL {
+            return Err(CmsError::Asymmetric {
+                name: "K",
+                row: ki + 1,
+                col: kj + 1,
+                rel_diff: ka,
+            });
+        }
+        let (m, ma, mi, mj) = symmetrized(m.as_ref());
+        if ma > ASYMMETRY_TOL {
+            return Err(CmsError::Asymmetric {
+                name: "M",
+                row: mi + 1,
+                col: mj + 1,
+                rel_diff: ma,
+            });
+        }
+        let kd = diagonal(k.as_ref());
+        let md = diagonal(m.as_ref());
+        let kmax = kd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mmax = md.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let no_k = |j: usize| kd[j].abs() <= AUTOSPC_TOL * kmax;
+        let no_m = |j: usize| md[j].abs() <= MASSLESS_TOL * mmax;
+        let keep: Vec<usize> = (0..n).filter(|&j| !(no_k(j) && no_m(j))).collect();
+        let mut new_index = vec![usize::MAX; n];
+        for (r, &j) in keep.iter().enumerate() {
+            new_index[j] = r;
+        }
+        let removed: Vec<Dof> = (0..n)
+            .filter(|&j| new_index[j] == usize::MAX)
+            .map(|j| dofs[j])
+            .collect();
+        let (k, m) = if removed.is_empty() {
+            (k, m)
+        } else {
+            (
+                sub_sparse(k.as_ref(), &new_index, keep.len(), &keep),
+                sub_sparse(m.as_ref(), &new_index, keep.len(), &keep),
+            )
+        };
+        let massless: Vec<Dof> = keep
+            .iter()
+            .filter(|&&j| md[j] <= MASSLESS_TOL * mmax || mmax == 0.0)
+            .map(|&j| dofs[j])
+            .collect();
+        let mut status = vec![DofStatus::Kept; n];
+        let mut rows: Vec<Vec<(usize, f64)>> = Vec::with_capacity(n);
+        for j in 0..n {
+            if new_index[j] == usize::MAX {
+                status[j] = DofStatus::Removed;
+                rows.push(Vec::new());
+            } else {
+                rows.push(vec![(new_index[j], 1.0)]);
+            }
+        }
+        let coords = keep.iter().map(|&j| Coord::Physical(dofs[j])).collect();
+        let phys_index = dofs.iter().enumerate().map(|(i, d)| (*d, i)).collect();
+        let meta = Component {
+            name: name.to_string(),
+            k: Mat::zeros(0, 0),
+            m: Mat::zeros(0, 0),
+            coords,
+            nodes: geo,
+            phys: dofs,
+            phys_index,
+            rows,
+            status,
+            basis: None,
+            report: crate::PrepReport {
+                removed,
+                massless,
+                fixed: Vec::new(),
+                dependent: Vec::new(),
+                k_asymmetry: ka,
+                m_asymmetry: ma,
+            },
+        };
+        Ok(SparseComponent { meta, k, m })
+    }
+
+    /// Number of coordinates (DOFs kept).
+    pub fn n_coords(&self) -> usize {
+        self.k.nrows()
+    }
+
+    /// Stored entries of K and of M (both triangles).
+    pub fn nnz(&self) -> (usize, usize) {
+        (self.k.compute_nnz(), self.m.compute_nnz())
+    }
+
+    /// What preparation found (removed and massless DOFs, asymmetry).
+    pub fn report(&self) -> &crate::PrepReport {
+        &self.meta.report
+    }
+
+    /// The same component with dense K and M (for small components).
+    pub fn to_dense(&self) -> Component {
+        let mut c = self.meta.clone();
+        c.k = self.k.to_dense();
+        c.m = self.m.to_dense();
+        c
+    }
+
+    fn rigid_vectors(&self, p: [f64; 3]) -> Option<Mat<f64>> {
+        let coords = self.meta.coords();
+        let mut r = Mat::zeros(coords.len(), 6);
+        for (i, c) in coords.iter().enumerate() {
+            if let Coord::Physical(d) = c {
+                let x = self.meta.node_xyz(d.grid)?;
+                let row = rigid_row(d.component, x, p);
+                for j in 0..6 {
+                    r[(i, j)] = row[j];
+                }
+            }
+        }
+        Some(r)
+    }
+
+    fn mass_about(&self, p: [f64; 3]) -> Option<MassProperties> {
+        let r = self.rigid_vectors(p)?;
+        let mr = spmm(self.m.as_ref(), r.as_ref());
+        let rm = r.transpose() * &mr;
+        let mut a = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                a[i][j] = 0.5 * (rm[(i, j)] + rm[(j, i)]);
+            }
+        }
+        Some(MassProperties::from_rigid_mass(a))
+    }
+}
+
+/// Craig–Bampton by the dense path when the component has at most [`DENSE_CB_MAX_DOFS`]
+/// coordinates, by the sparse path ([`craig_bampton_sparse`]) otherwise; the statistics are
+/// those of the sparse path (`None` for the dense one).
+///
+/// # Errors
+/// As [`crate::craig_bampton`] and [`craig_bampton_sparse`].
+pub fn craig_bampton_auto(
+    component: &SparseComponent,
+    cfg: &CbConfig,
+    progress: &mut dyn FnMut(CbStage, usize, usize),
+) -> Result<(CbResult, Option<SparseCbStats>), CmsError> {
+    if component.n_coords() <= DENSE_CB_MAX_DOFS {
+        let dense = component.to_dense();
+        Ok((crate::craig_bampton(&dense, cfg)?, None))
+    } else {
+        let (r, s) = craig_bampton_sparse(component, cfg, progress)?;
+        Ok((r, Some(s)))
+    }
+}
+
+/// Where to put the Sturm shift: the gap above the `nk` lowest of the converged eigenvalues
+/// `lam` (ascending, a converged prefix), and not below `floor` (the cutoff, so that the
+/// count proves that no mode below the cutoff was missed). Returns `(σ, modes expected below
+/// σ)`, or `None` when more converged eigenvalues are needed to find a gap.
+fn sturm_shift(lam: &[f64], nk: usize, all_found: bool, floor: f64) -> Option<(f64, usize)> {
+    if nk == 0 {
+        return match lam.first() {
+            Some(&l) => Some((0.5 * (floor.min(l) + l), 0)),
+            None if all_found => Some((floor.max(1.0), 0)),
+            None => None,
+        };
+    }
+    let mut j = nk;
+    while j < lam.len() && lam[j] - lam[j - 1] <= 1e-6 * lam[j].abs() {
+        j += 1;
+    }
+    if j < lam.len() {
+        Some((0.5 * (lam[j - 1].max(floor.min(lam[j])) + lam[j]), j))
+    } else if all_found {
+        Some((
+            2.0 * lam[lam.len() - 1].max(floor).max(f64::MIN_POSITIVE),
+            lam.len(),
+        ))
+    } else {
+        None
+    }
+}
+
+/// Sparse Craig–Bampton reduction (see the module documentation). The result has the same
+/// form as [`crate::craig_bampton`]'s; its `fixed_interface_freq_hz` lists the modes computed
+/// (every mode below the Sturm shift, which lies just above the last kept one), not every mode
+/// of the interior. `progress(stage, done, total)` is called as the work proceeds.
+///
+/// # Errors
+/// [`CmsError::UnknownDof`]; [`CmsError::Singular`] naming a DOF where the factorisation of
+/// `K_ii` failed (the boundary does not hold the interior); [`CmsError::TooManyModes`];
+/// [`CmsError::BadValue`] for a bad cutoff; [`CmsError::Eigen`] when the iteration does not
+/// converge or the Sturm count contradicts it.
+pub fn craig_bampton_sparse(
+    component: &SparseComponent,
+    cfg: &CbConfig,
+    progress: &mut dyn FnMut(CbStage, usize, usize),
+) -> Result<(CbResult, SparseCbStats), CmsError> {
+    let meta = &component.meta;
+    let name = meta.name().to_string();
+    let (b, i) = split_boundary(meta, &cfg.boundary)?;
+    if let ModeSelection::CutoffHz(f) = cfg.modes
+        && !(f.is_finite() && f >= 0.0)
+    {
+        return Err(CmsError::BadValue {
+            what: format!("craig-bampton of `{name}`"),
+            reason: format!("cutoff must be a non-negative frequency in Hz, got {f}"),
+        });
+    }
+    let n = meta.n_coords();
+    let ni = i.len();
+    let mut imap = vec![usize::MAX; n];
+    for (a, &j) in i.iter().enumerate() {
+        imap[j] = a;
+    }
+    let mut bmap = vec![usize::MAX; n];
+    for (a, &j) in b.iter().enumerate() {
+        bmap[j] = a;
+    }
+    let (k, m) = (component.k.as_ref(), component.m.as_ref());
+    let kii = sub_sparse(k, &imap, ni, &i);
+    let mii = sub_sparse(m, &imap, ni, &i);
+    let kib = sub_sparse(k, &imap, ni, &b);
+    let mib = sub_sparse(m, &imap, ni, &b);
+    let ilabel = |a: usize| meta.coords()[i[a]].to_string();
+    let oom = |what: &str| CmsError::Component {
+        name: name.clone(),
+        reason: format!("cannot reserve the memory for {what}"),
+    };
+
+    // 1. Factorisation.
+    progress(CbStage::Factorization, 0, 1);
+    let pair = SymPair::new(kii.as_ref(), mii.as_ref()).map_err(|_| oom("the ordering"))?;
+    let factor = pair.cholesky(0.0).map_err(|e| match e {
+        FactorError::NotDefinite(a) => CmsError::Singular {
+            component: name.clone(),
+            context: "interior stiffness K_ii".into(),
+            motion: format!(
+                "the boundary does not hold the interior: the Cholesky factorisation met a non-positive pivot at {} (a mechanism or rigid-body motion reaches it)",
+                ilabel(a)
+            ),
+        },
+        FactorError::OutOfMemory => oom("the factor of K_ii"),
+    })?;
+    progress(CbStage::Factorization, 1, 1);
+
+    // 2. Constraint modes.
+    progress(CbStage::ConstraintModes, 0, 1);
+    let mut psi = sub_dense(k, &imap, ni, &b);
+    factor.solve_in_place(psi.as_mut());
+    psi *= faer::Scale(-1.0);
+    progress(CbStage::ConstraintModes, 1, 1);
+
+    // 3–4. Lanczos and the Sturm check.
+    let massive = diagonal(mii.as_ref()).iter().filter(|&&v| v > 0.0).count();
+    let mut want = match cfg.modes {
+        ModeSelection::Count(c) => {
+            if c > massive {
+                return Err(CmsError::TooManyModes {
+                    component: name,
+                    requested: c,
+                    available: massive,
+                });
+            }
+            c + 1
+        }
+        ModeSelection::CutoffHz(_) => 20,
+    }
+    .min(ni);
+    let lam_cut = match cfg.modes {
+        ModeSelection::CutoffHz(f) => Some((2.0 * PI * f).powi(2)),
+        ModeSelection::Count(_) => None,
+    };
+    let mut lz = BlockLanczos::new(&factor, mii.as_ref(), LANCZOS_BLOCK, LANCZOS_TOL);
+    let mut sturm_checks = 0usize;
+    let (nk, lam_found, sigma, sturm_count) = loop {
+        let target = want;
+        let mut done = |p: &crate::lanczos::RitzPairs| {
+            let pc = p.converged.iter().take_while(|&&c| c).count();
+            match lam_cut {
+                None => pc >= target.min(p.lambda.len()) && pc >= target.min(massive),
+                Some(lc) => {
+                    pc >= target.min(massive)
+                        && (pc == massive || p.lambda[..pc].iter().any(|&l| l > lc))
+                }
+            }
+        };
+        let max_dim = (3 * want + 4 * LANCZOS_BLOCK).min(ni);
+        progress(CbStage::Lanczos, 0, want);
+        let pairs = match lz.run(max_dim, &mut done, &mut |c, _| {
+            progress(CbStage::Lanczos, c.min(target), target)
+        }) {
+            Ok(p) => p,
+            Err(LanczosError::NotConverged { dim, .. }) if dim < ni => {
+                // Grow the basis further.
+                want += LANCZOS_BLOCK;
+                continue;
+            }
+            Err(_) => {
+                return Err(CmsError::Eigen {
+                    component: name.clone(),
+                });
+            }
+        };
+        let pc = pairs.converged.iter().take_while(|&&c| c).count();
+        let lam: Vec<f64> = pairs.lambda[..pc].to_vec();
+        let all_found = pc >= massive || lz.dim() >= ni;
+        let nk = match cfg.modes {
+            ModeSelection::Count(c) => c,
+            ModeSelection::CutoffHz(f) => {
+                let lc = (2.0 * PI * f).powi(2);
+                lam.iter().filter(|&&l| l <= lc).count()
+            }
+        };
+        let Some((sigma, expect)) = sturm_shift(&lam, nk, all_found, lam_cut.unwrap_or(0.0)) else {
+            want = pc + LANCZOS_BLOCK;
+            continue;
+        };
+        progress(CbStage::SturmCheck, 0, 1);
+        sturm_checks += 1;
+        let inertia = pair
+            .inertia(sigma)
+            .map_err(|_| oom("the Sturm check factor"))?;
+        progress(CbStage::SturmCheck, 1, 1);
+        if inertia.negative == expect {
+            break (nk, lam[..expect].to_vec(), sigma, inertia.negative);
+        }
+        if inertia.negative > expect && sturm_checks < 6 && lz.dim() < ni {
+            // A mode below σ was missed: grow the basis until it converges.
+            want = inertia.negative + 1 + LANCZOS_BLOCK;
+            continue;
+        }
+        return Err(CmsError::Eigen {
+            component: name.clone(),
+        });
+    };
+    let (lam_k, phik) = lz.vectors(nk).map_err(|_| CmsError::Eigen {
+        component: name.clone(),
+    })?;
+    let max_mode_residual = true_residual(kii.as_ref(), mii.as_ref(), &lam_k, phik.as_ref());
+    let stats = SparseCbStats {
+        n_interior: ni,
+        nnz_interior: pair.pattern_nnz(),
+        nnz_factor: pair.factor_nnz(),
+        lanczos_dim: lz.dim(),
+        lanczos_solves: lz.steps,
+        sturm_shift_hz: sigma.max(0.0).sqrt() / (2.0 * PI),
+        sturm_count,
+        sturm_checks,
+        max_mode_residual,
+    };
+    drop(lz);
+
+    // 5. Residual vectors, reduced blocks and checks.
+    progress(CbStage::Assembly, 0, 1);
+    let (loads, mut notes) = residual_loads(meta, cfg, &i)?;
+    let solve = |x: MatRef<'_, f64>| {
+        let mut y = x.to_owned();
+        factor.solve_in_place(y.as_mut());
+        y
+    };
+    let (xr, lam_r) = residual_vectors(
+        &name,
+        loads,
+        &solve,
+        &|x| spmm(kii.as_ref(), x),
+        &|x| spmm(mii.as_ref(), x),
+        phik.as_ref(),
+        &mut notes,
+    )?;
+    let nq = nk + xr.ncols();
+    let phiq = Mat::from_fn(ni, nq, |r, c| {
+        if c < nk {
+            phik[(r, c)]
+        } else {
+            xr[(r, c - nk)]
+        }
+    });
+    drop(phik);
+    drop(xr);
+    let mut lam = lam_k;
+    lam.extend_from_slice(&lam_r);
+    let nb = b.len();
+    let kbb = sub_dense(k, &bmap, nb, &b);
+    let mbb = sub_dense(m, &bmap, nb, &b);
+    let mut kbb_hat = &kbb + spmm_t(kib.as_ref(), psi.as_ref());
+    crate::linalg::symmetrize(&mut kbb_hat);
+    let mii_psi = spmm(mii.as_ref(), psi.as_ref());
+    let mib_psi = spmm_t(mib.as_ref(), psi.as_ref());
+    let mut mbb_hat = &mbb + &mib_psi + mib_psi.transpose() + psi.transpose() * &mii_psi;
+    crate::linalg::symmetrize(&mut mbb_hat);
+    let mqb = phiq.transpose() * &mii_psi + spmm_t(mib.as_ref(), phiq.as_ref()).transpose();
+    drop(mii_psi);
+    let p = boundary_centroid(meta, &b).unwrap_or([0.0; 3]);
+    let full_mass = component
+        .mass_about(p)
+        .map(|fm| (fm, component.mass_about([0.0; 3])));
+    let scale = (
+        k.val().iter().fold(0.0f64, |a, v| a.max(v.abs())),
+        m.val().iter().fold(0.0f64, |a, v| a.max(v.abs())),
+    );
+    let parts = ReducedParts {
+        b,
+        i,
+        psi,
+        phiq,
+        lam,
+        n_modes: nk,
+        kbb_hat,
+        mbb_hat,
+        mqb,
+        fixed_interface_freq_hz: lam_found
+            .iter()
+            .map(|&l| l.max(0.0).sqrt() / (2.0 * PI))
+            .collect(),
+        notes,
+    };
+    let result = finish_reduction(meta, cfg, parts, full_mass, scale)?;
+    progress(CbStage::Assembly, 1, 1);
+    Ok((result, stats))
+}
