@@ -1,19 +1,25 @@
 //! `rotorvib cb`: Craig–Bampton reduction of K and M given as Matrix Market or OP4 files.
 //!
+//! The matrices are read sparse and stay sparse: components of up to
+//! [`DENSE_CB_MAX_DOFS`] DOFs are reduced by the dense path, larger ones by the sparse path
+//! (Cholesky, block Lanczos, Sturm check), with a progress bar per stage on a terminal.
 //! Everything is read and reduced before anything is written; the outputs are written into a
 //! temporary folder beside `--out` and renamed into place only when all of them are complete.
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, ValueEnum};
 use faer::Mat;
-use rotorvib_assembly::structure::{read_dof_map_source, read_matrix_source};
+use faer::sparse::SparseColMat;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rotorvib_assembly::structure::{read_dof_map_source, split_matrix_source};
 use rotorvib_cms::{
-    CbConfig, CbResult, Coord, Dof, MassProperties, ModeSelection, Node, craig_bampton_matrices,
-    parse_boundary,
+    CbConfig, CbResult, CbStage, Coord, DENSE_CB_MAX_DOFS, Dof, MassProperties, ModeSelection,
+    Node, SparseCbStats, SparseComponent, craig_bampton_auto, parse_boundary,
 };
 use rotorvib_io::{CsvCell, CsvTable, Matrix, MmSymmetry, format_matrix_market};
 use std::fmt::Write as _;
 use std::fs;
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
 /// The marker file that identifies a folder written by `rotorvib cb` (only such a folder, or an
@@ -257,11 +263,42 @@ fn mtx(m: &Mat<f64>, sym: MmSymmetry, name: &Path) -> Result<String> {
 }
 
 /// `(quantity, value)` pairs of the check report.
-fn check_items(cb: &CbResult) -> Vec<(String, String)> {
+fn check_items(cb: &CbResult, stats: Option<&SparseCbStats>) -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = Vec::new();
     let c = &cb.check;
     let rep = cb.reduced.report();
     v.push(("component_dofs".into(), cb.full_coords.len().to_string()));
+    match stats {
+        None => v.push((
+            "solver".into(),
+            format!("dense (at most {DENSE_CB_MAX_DOFS} dofs): every fixed-interface mode"),
+        )),
+        Some(s) => {
+            v.push((
+                "solver".into(),
+                "sparse: AMD Cholesky of K_ii, shift-invert block Lanczos, Sturm check".into(),
+            ));
+            v.push(("interior_dofs".into(), s.n_interior.to_string()));
+            v.push(("nnz_kii_lower".into(), s.nnz_interior.to_string()));
+            v.push(("nnz_factor".into(), s.nnz_factor.to_string()));
+            v.push(("lanczos_basis".into(), s.lanczos_dim.to_string()));
+            v.push(("lanczos_block_solves".into(), s.lanczos_solves.to_string()));
+            v.push(("sturm_shift_hz".into(), s.sturm_shift_hz.to_string()));
+            v.push((
+                "sturm_count".into(),
+                format!(
+                    "{} (modes below the shift; {} found, {} check(s))",
+                    s.sturm_count,
+                    cb.fixed_interface_freq_hz.len(),
+                    s.sturm_checks
+                ),
+            ));
+            v.push((
+                "max_mode_residual".into(),
+                format!("{:e}", s.max_mode_residual),
+            ));
+        }
+    }
     v.push(("reduced_coords".into(), cb.reduced.n_coords().to_string()));
     v.push(("fixed_interface_modes_kept".into(), cb.n_modes.to_string()));
     v.push((
@@ -341,14 +378,14 @@ fn join_dofs(d: &[Dof]) -> String {
     }
 }
 
-fn check_text(cb: &CbResult, args: &CbArgs) -> String {
+fn check_text(cb: &CbResult, stats: Option<&SparseCbStats>, args: &CbArgs) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
         "Craig-Bampton reduction of K = {}, M = {}",
         args.k, args.m
     );
-    for (k, v) in check_items(cb) {
+    for (k, v) in check_items(cb, stats) {
         let _ = writeln!(s, "{k:<30} {v}");
     }
     let _ = writeln!(
@@ -373,6 +410,67 @@ fn check_text(cb: &CbResult, args: &CbArgs) -> String {
     s
 }
 
+/// Reads a real matrix `file.mtx` or `file.op4:NAME` as a sparse matrix.
+fn read_sparse_source(spec: &str) -> Result<SparseColMat<usize, f64>> {
+    let (p, name) = split_matrix_source(spec);
+    let lower = p.to_ascii_lowercase();
+    if name.is_none() && lower.ends_with(".op4") {
+        bail!("{p}: an OP4 file holds several matrices: write `{p}:NAME`");
+    }
+    if name.is_none() && !(lower.ends_with(".mtx") || lower.ends_with(".mm")) {
+        bail!("{p}: unknown matrix format (expected file.mtx or file.op4:NAME)");
+    }
+    Ok(rotorvib_io::read_sparse_real(Path::new(p), name)?)
+}
+
+/// One progress bar per stage of the sparse reduction, on stderr, only on a terminal.
+struct StageBars {
+    bar: Option<ProgressBar>,
+    stage: Option<CbStage>,
+    terminal: bool,
+}
+
+impl StageBars {
+    fn new() -> Self {
+        Self {
+            bar: None,
+            stage: None,
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn report(&mut self, stage: CbStage, done: usize, total: usize) {
+        if !self.terminal {
+            return;
+        }
+        if self.stage != Some(stage) {
+            if let Some(b) = self.bar.take() {
+                b.finish();
+            }
+            let b = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            if let Ok(style) =
+                ProgressStyle::with_template("{msg:18} [{bar:30}] {pos}/{len} {elapsed_precise}")
+            {
+                b.set_style(style.progress_chars("=> "));
+            }
+            b.set_message(stage.to_string());
+            b.enable_steady_tick(std::time::Duration::from_millis(200));
+            self.bar = Some(b);
+            self.stage = Some(stage);
+        }
+        if let Some(b) = &self.bar {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish();
+        }
+    }
+}
+
 /// Runs `rotorvib cb`.
 ///
 /// # Errors
@@ -394,8 +492,8 @@ pub fn run(args: &CbArgs) -> Result<()> {
         );
     }
     let cwd = Path::new("");
-    let k = read_matrix_source(&args.k, cwd).map_err(|e| anyhow!("--k: {e}"))?;
-    let m = read_matrix_source(&args.m, cwd).map_err(|e| anyhow!("--m: {e}"))?;
+    let k = read_sparse_source(&args.k).map_err(|e| anyhow!("--k: {e}"))?;
+    let m = read_sparse_source(&args.m).map_err(|e| anyhow!("--m: {e}"))?;
     let dofs = read_dof_map_source(&args.dof_map.to_string_lossy(), cwd)
         .map_err(|e| anyhow!("--dof-map: {e}"))?;
     let boundary = read_dof_list(&args.boundary, "--boundary")?;
@@ -422,8 +520,17 @@ pub fn run(args: &CbArgs) -> Result<()> {
         .next()
         .unwrap_or("component")
         .to_string();
-    let cb = craig_bampton_matrices(&name, k, m, dofs, &nodes, &cfg)
-        .map_err(|e| anyhow!("reduction of K = {}, M = {}: {e}", args.k, args.m))?;
+    let reduce = || -> std::result::Result<_, rotorvib_cms::CmsError> {
+        let c = SparseComponent::from_matrices(&name, k, m, dofs, &nodes)?;
+        let mut bars = StageBars::new();
+        let r = craig_bampton_auto(&c, &cfg, &mut |stage, done, total| {
+            bars.report(stage, done, total)
+        });
+        bars.finish();
+        r
+    };
+    let (cb, stats) =
+        reduce().map_err(|e| anyhow!("reduction of K = {}, M = {}: {e}", args.k, args.m))?;
 
     let mut files: Vec<(String, String)> = Vec::new();
     let p = |n: &str| args.out.join(n);
@@ -481,10 +588,12 @@ pub fn run(args: &CbArgs) -> Result<()> {
         eff.to_csv_string(&p("effective_mass.csv"))?,
     ));
     match args.report {
-        ReportFormat::Text => files.push(("check.txt".into(), check_text(&cb, args))),
+        ReportFormat::Text => {
+            files.push(("check.txt".into(), check_text(&cb, stats.as_ref(), args)))
+        }
         ReportFormat::Csv => {
             let mut t = CsvTable::new(["quantity", "value"]);
-            for (k, v) in check_items(&cb) {
+            for (k, v) in check_items(&cb, stats.as_ref()) {
                 t.rows.push(vec![CsvCell::Text(k), CsvCell::Text(v)]);
             }
             files.push(("check.csv".into(), t.to_csv_string(&p("check.csv"))?));

@@ -38,8 +38,12 @@
 //!
 //! # When not to use it
 //!
-//! Matrices are dense (faer `Mat<f64>`): fine up to a few thousand DOFs; a full airframe model
-//! should be reduced in NASTRAN first and brought in as matrices. Beams are Euler–Bernoulli
+//! Components built from elements and [`Component`] are dense (faer `Mat<f64>`): fine up to a
+//! few thousand DOFs. A full airframe (10⁵–2·10⁵ DOFs) stays sparse as a [`SparseComponent`]
+//! and is reduced by [`craig_bampton_sparse`] (AMD-ordered Cholesky of `K_ii`, constraint modes
+//! by one multi-right-hand-side solve, shift-invert block Lanczos with full
+//! M-reorthogonalisation, a Sturm-sequence check from a Bunch–Kaufman `L B Lᵀ` of
+//! `K_ii − σM_ii`); [`craig_bampton_auto`] picks the dense path up to [`DENSE_CB_MAX_DOFS`]. Beams are Euler–Bernoulli
 //! (no shear deformation, no section rotary inertia): use enough elements and slender beams.
 //! Damping is modal only. File reading (Matrix Market, OP4) lives in `rotorvib-io`; the TOML
 //! schema in `rotorvib-assembly`.

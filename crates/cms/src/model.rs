@@ -344,8 +344,10 @@ impl Sink {
                 .collect(),
         };
         // Indices come from the model's own DOF numbering, inside 0..n.
-        SparseColMat::try_new_from_triplets(n, n, &trip)
-            .expect("element scatter indices lie inside the matrix")
+        let a = SparseColMat::try_new_from_triplets(n, n, &trip)
+            .expect("element scatter indices lie inside the matrix");
+        // Element matrices in global axes are symmetric to rounding: make the sum exactly so.
+        crate::sparse_cb::symmetrized(a.as_ref()).0
     }
 }
 

@@ -41,7 +41,7 @@ pub const DENSE_CB_MAX_DOFS: usize = 2000;
 const LANCZOS_BLOCK: usize = 8;
 
 /// Relative residual `‖K⁻¹M x − θ x‖_M / θ` at which a Ritz pair counts as converged.
-const LANCZOS_TOL: f64 = 1e-11;
+const LANCZOS_TOL: f64 = 1e-10;
 
 /// A component given by sparse K and M (both triangles stored) and a DOF map.
 #[derive(Debug, Clone)]
@@ -147,7 +147,7 @@ fn transpose(a: SparseColMatRef<'_, usize, f64>) -> Csc {
 }
 
 /// `(A + Aᵀ)/2` and the largest relative asymmetry `|a_ij − a_ji| / max|a|` with its place.
-fn symmetrized(a: SparseColMatRef<'_, usize, f64>) -> (Csc, f64, usize, usize) {
+pub(crate) fn symmetrized(a: SparseColMatRef<'_, usize, f64>) -> (Csc, f64, usize, usize) {
     let n = a.ncols();
     let at = transpose(a);
     let amax = a.val().iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -512,7 +512,10 @@ pub fn craig_bampton_sparse(
     };
     let mut lz = BlockLanczos::new(&factor, mii.as_ref(), LANCZOS_BLOCK, LANCZOS_TOL);
     let mut sturm_checks = 0usize;
+    // Basis size allowed before the wanted modes must have converged; grown when they have not.
+    let mut budget = (3 * want + 4 * LANCZOS_BLOCK).min(ni);
     let (nk, lam_found, sigma, sturm_count) = loop {
+        budget = budget.max(3 * want + 4 * LANCZOS_BLOCK).min(ni);
         let target = want;
         let mut done = |p: &crate::lanczos::RitzPairs| {
             let pc = p.converged.iter().take_while(|&&c| c).count();
@@ -524,15 +527,14 @@ pub fn craig_bampton_sparse(
                 }
             }
         };
-        let max_dim = (3 * want + 4 * LANCZOS_BLOCK).min(ni);
         progress(CbStage::Lanczos, 0, want);
-        let pairs = match lz.run(max_dim, &mut done, &mut |c, _| {
+        let pairs = match lz.run(budget, &mut done, &mut |c, _| {
             progress(CbStage::Lanczos, c.min(target), target)
         }) {
             Ok(p) => p,
             Err(LanczosError::NotConverged { dim, .. }) if dim < ni => {
-                // Grow the basis further.
-                want += LANCZOS_BLOCK;
+                // Allow a larger basis.
+                budget += (budget / 2).max(4 * LANCZOS_BLOCK);
                 continue;
             }
             Err(_) => {

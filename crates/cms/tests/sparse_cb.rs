@@ -376,3 +376,77 @@ fn asymmetric_sparse_matrix_is_rejected_with_its_place() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn files_read_sparse_go_through_the_sparse_path_and_agree_with_dense() {
+    // 2304 DOFs (above the dense limit), written as Matrix Market and as sparse OP4.
+    let model = fuselage(12, 32, 0.3);
+    let (k, m, dofs) = model.sparse_matrices().unwrap();
+    let full = |a: &SparseColMat<usize, f64>| {
+        let mut t = rotorvib_io::Triplets::new(a.nrows(), a.ncols());
+        for j in 0..a.ncols() {
+            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                t.entries.push((i, j, v));
+            }
+        }
+        rotorvib_io::SparseMatrix::Real(t)
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (kp, mp, op4) = (
+        dir.path().join("k.mtx"),
+        dir.path().join("m.mtx"),
+        dir.path().join("km.op4"),
+    );
+    let sym = rotorvib_io::MmSymmetry::Symmetric;
+    rotorvib_io::write_matrix_market_sparse(&kp, &full(&k), sym).unwrap();
+    rotorvib_io::write_matrix_market_sparse(&mp, &full(&m), sym).unwrap();
+    rotorvib_io::write_op4_sparse(
+        &op4,
+        &[("KAA", &full(&k)), ("MAA", &full(&m))],
+        rotorvib_io::Op4WriteOptions {
+            encoding: rotorvib_io::Op4Encoding::Ascii,
+            storage: rotorvib_io::Op4Storage::Sparse,
+            precision: rotorvib_io::Op4Precision::Double,
+        },
+    )
+    .unwrap();
+    let boundary: Vec<Dof> = [(3usize, 0usize), (3, 16), (9, 8), (9, 24)]
+        .iter()
+        .flat_map(|&(r, p)| (1..=6).map(move |c| Dof::new(node_id(r, p), c)))
+        .collect();
+    let c = cfg(boundary, ModeSelection::Count(30), vec![]);
+    let mut freqs = Vec::new();
+    for (ka, ma) in [
+        (
+            rotorvib_io::read_sparse_real(&kp, None),
+            rotorvib_io::read_sparse_real(&mp, None),
+        ),
+        (
+            rotorvib_io::read_sparse_real(&op4, Some("KAA")),
+            rotorvib_io::read_sparse_real(&op4, Some("MAA")),
+        ),
+    ] {
+        let sc = SparseComponent::from_matrices(
+            "f",
+            ka.unwrap(),
+            ma.unwrap(),
+            dofs.clone(),
+            &model.nodes,
+        )
+        .unwrap();
+        assert_eq!(sc.n_coords(), 2304);
+        let (r, stats) = craig_bampton_auto(&sc, &c, &mut no_progress()).unwrap();
+        let stats = stats.expect("above 2000 DOFs the sparse path is taken");
+        assert!(stats.nnz_factor > 0 && stats.sturm_count >= 30);
+        freqs.push(r.check.fixed_base_freq_hz.clone());
+    }
+    let dc =
+        rotorvib_cms::Component::from_matrices("f", k.to_dense(), m.to_dense(), dofs, &model.nodes)
+            .unwrap();
+    let dense = craig_bampton(&dc, &c).unwrap();
+    for f in &freqs {
+        for (a, b) in dense.check.fixed_base_freq_hz.iter().zip(f) {
+            assert!((a - b).abs() <= 1e-9 * a, "{a} vs {b}");
+        }
+    }
+}

@@ -142,4 +142,67 @@ mod tests {
         }
         assert_eq!(s.symbolic().row_idx_of_col_raw(1), &[0, 2]);
     }
+
+    fn sample() -> Triplets<f64> {
+        // A symmetric 70000 × 70000 tridiagonal matrix: above the 65536 rows of plain sparse OP4
+        // strings, so the writer switches to bigmat.
+        let n = 70_000;
+        let mut t = Triplets::new(n, n);
+        for i in 0..n {
+            t.entries.push((i, i, 2.0 + i as f64 * 1e-3));
+            if i + 1 < n {
+                t.entries.push((i + 1, i, -1.0 - i as f64 * 1e-6));
+                t.entries.push((i, i + 1, -1.0 - i as f64 * 1e-6));
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn matrix_market_and_op4_read_to_the_same_csc() {
+        let dir = tempfile::tempdir().unwrap();
+        let t = sample();
+        let sm = SparseMatrix::Real(t.clone());
+        let mm = dir.path().join("k.mtx");
+        crate::write_matrix_market_sparse(&mm, &sm, crate::MmSymmetry::Symmetric).unwrap();
+        let op4 = dir.path().join("k.op4");
+        crate::write_op4_sparse(
+            &op4,
+            &[("KAA", &sm)],
+            crate::Op4WriteOptions {
+                encoding: crate::Op4Encoding::Binary(crate::Endian::Little),
+                storage: crate::Op4Storage::Sparse,
+                precision: crate::Op4Precision::Double,
+            },
+        )
+        .unwrap();
+        let a = read_sparse_real(&mm, None).unwrap();
+        let b = read_sparse_real(&op4, Some("KAA")).unwrap();
+        let c = csc_from_triplets(t);
+        for x in [&a, &b] {
+            assert_eq!(x.nrows(), 70_000);
+            assert_eq!(x.compute_nnz(), c.compute_nnz());
+            assert_eq!(x.symbolic().col_ptr(), c.symbolic().col_ptr());
+            assert_eq!(x.symbolic().row_idx(), c.symbolic().row_idx());
+            assert_eq!(x.val(), c.val(), "values round-trip to the bit");
+        }
+        match read_sparse_real(&op4, Some("MAA")) {
+            Err(IoError::MatrixNotFound { available, .. }) => assert_eq!(available, vec!["KAA"]),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_complex_matrix_is_not_read_as_real() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("z.mtx");
+        std::fs::write(
+            &p,
+            "%%MatrixMarket matrix coordinate complex general\n2 2 1\n1 1 1.0 2.0\n",
+        )
+        .unwrap();
+        let e = read_sparse_real(&p, None).unwrap_err();
+        assert!(matches!(e, IoError::NotReal { .. }));
+        assert!(e.to_string().contains("must be real"), "{e}");
+    }
 }
