@@ -133,7 +133,6 @@ pub struct CbResult {
 /// ```
 pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, CmsError> {
     let name = component.name().to_string();
-    let n = component.n_coords();
     let (b, i) = split_boundary(component, &cfg.boundary)?;
     let k = component.k().as_ref();
     let m = component.m().as_ref();
@@ -243,7 +242,6 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         max_abs(component.k().as_ref()),
         max_abs(component.m().as_ref()),
     );
-    let _ = n;
     finish_reduction(component, cfg, parts, full_mass, scale)
 }
 
