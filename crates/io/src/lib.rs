@@ -55,6 +55,7 @@ mod matrix;
 mod mm;
 mod npy;
 mod op4;
+mod sparse;
 mod table;
 mod text;
 mod uff;
@@ -76,6 +77,7 @@ pub use op4::{
     Endian, Op4Encoding, Op4Matrix, Op4Precision, Op4Storage, Op4Type, Op4WriteOptions, parse_op4,
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
+pub use sparse::{csc_from_triplets, read_sparse_real};
 pub use table::{CsvCell, CsvTable, CsvWriter, write_csv};
 pub use text::{read_bytes, read_text, text_from_bytes};
 pub use uff::{
