@@ -269,7 +269,10 @@ fn the_reduced_plant_keeps_the_full_modes_to_50_hz() {
 #[test]
 fn every_configuration_is_stable() {
     let s = &run().summary;
-    for r in analysis(s, "nb-response")["records"].as_array().unwrap() {
+    let records = analysis(s, "nb-response")["records"].as_array().unwrap();
+    // Two load cases, each with the nominal comparison of every device set of the scenario.
+    assert!(records.len() >= 2, "{} records", records.len());
+    for r in records {
         assert_eq!(
             r["stability"]["stable"],
             true,
@@ -397,7 +400,9 @@ fn finding_mva_reduces_the_in_plane_response_at_all_ten_sensors() {
 #[test]
 fn finding_msa_and_mva_reduce_every_component_for_the_vertical_load() {
     let r = record(&run().summary, "vertical", MSA_MVA_SET);
-    for (ch, _, _, ratio) in sensors(r) {
+    let s = sensors(r);
+    assert_eq!(s.len(), performance_channels().len());
+    for (ch, _, _, ratio) in s {
         assert!(
             ratio < 1.0,
             "MSA+MVA, vertical load: {ch} ratio {ratio} ≥ 1"

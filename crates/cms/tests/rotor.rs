@@ -632,7 +632,7 @@ fn couple_to_structure_rejects_bad_indices() {
 
 /// Coupling the rotor to a modal structure and exporting the state space gives the same hub
 /// response as closing the device loop on the bare structure, y = (I + G_s K_rotor)⁻¹ G_s f
-/// (DESIGN.md's convention f = f_H − f_A).
+/// (the device convention of docs/theory.md, f = f_H − f_A).
 #[test]
 fn coupled_structure_equals_device_loop_closure() {
     let r = RotorModel::new(config(
@@ -775,7 +775,7 @@ fn coupled_structure_equals_device_loop_closure() {
     ));
 }
 
-/// Attaching the rotor to an exported modal plant gives the closed loop of DESIGN.md,
+/// Attaching the rotor to an exported modal plant gives the closed loop of docs/theory.md,
 /// z = G_zw w − G_zu K (I + G_yu K)⁻¹ G_yw w, with the rotor's K(ω) at the hub channels.
 #[test]
 fn attach_to_modal_plant_equals_design_closure() {
@@ -860,7 +860,7 @@ fn attach_to_modal_plant_equals_design_closure() {
             }
         }
     }
-    eprintln!("attached plant vs DESIGN closure: largest relative difference {worst:e}");
+    eprintln!("attached plant vs device-loop closure: largest relative difference {worst:e}");
     // A wrong hub channel is named.
     let e = rotor
         .attach_to_modal_plant(&plant, &["node1.dx", "node1.az", "node1.dz"], "rotor")

@@ -1,7 +1,7 @@
 //! Running a validated [`Model`]: the analyses, their summary and their tables.
 //!
 //! Nothing here writes files: [`run`] returns the summary (serialisable to the `summary.json`
-//! contract of DESIGN.md) and one table per analysis; the binary writes them atomically.
+//! contract of docs/outputs.md) and one table per analysis; the binary writes them atomically.
 
 use crate::loops::LoopError;
 use crate::model::{AnalysisKind, Model};

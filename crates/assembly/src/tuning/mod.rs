@@ -5,7 +5,7 @@
 //! `G_zw, G_zu, G_yw, G_yu` (outputs `[z performance; y device terminals]`, inputs
 //! `[w loads; u device forces]`) are evaluated once at every frequency an objective needs
 //! ([`PlantBlocks::evaluate`]) and `G_zw w`, `G_yw w` once per load case. One evaluation of the
-//! objective then only rebuilds the device matrix and solves the small loop (DESIGN.md):
+//! objective then only rebuilds the device matrix and solves the small loop (docs/theory.md):
 //!
 //! ```text
 //! K_tot(ω; g)[u_a, y_b] += K_d(ω; g)[a, b]           (each device d scattered by its terminals)

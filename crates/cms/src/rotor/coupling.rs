@@ -11,7 +11,7 @@ impl RotorModel {
     /// Writes the rotor's dynamic stiffness at the hub, `K(ω) = D_hh − D_hq D_qq⁻¹ D_qh` with
     /// `D = K + jωC − ω²M` (n_hub × n_hub, complex; N/m, N/rad, N·m/m, N·m/rad by entry), into
     /// `out`: the force `f_A = K(ω) y` the hub must apply to move the rotor with the hub
-    /// displacement phasors y (the device convention of DESIGN.md).
+    /// displacement phasors y (the device convention of docs/theory.md).
     ///
     /// # Errors
     /// [`RotorError::Dimension`] for a wrong buffer, [`RotorError::BadFrequency`] for a

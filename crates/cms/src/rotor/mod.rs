@@ -577,7 +577,7 @@ pub struct RotorChannelNames {
 /// ```
 ///
 /// where f_A (N, N·m) is the force and moment the hub must apply to the rotor, the device
-/// convention (DESIGN.md) of a terminal force. The cyclic blocks of order n are, per unit N_b/2,
+/// convention (docs/theory.md) of a terminal force. The cyclic blocks of order n are, per unit N_b/2,
 /// `I_b(q̈_nc + 2nΩq̇_ns − n²Ω²q_nc) + C(q̇_nc + nΩq_ns) + K_r q_nc` (and the sine row with the signs
 /// of Ω reversed), K_r = K_β + Ω²(I_b + eS_b) for flap and K_ζ + Ω²eS_b for lag;
 /// docs/rotor-multiblade.md gives every entry.
