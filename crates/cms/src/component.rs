@@ -170,6 +170,32 @@ pub(crate) fn asymmetry(a: MatRef<'_, f64>) -> (f64, usize, usize) {
     worst
 }
 
+/// Checks that K is square and M has its size; returns that size. Shared by the dense and the
+/// sparse component builders.
+pub(crate) fn check_square_pair(
+    (k_rows, k_cols): (usize, usize),
+    (m_rows, m_cols): (usize, usize),
+) -> Result<usize, CmsError> {
+    let n = k_rows;
+    if k_cols != n {
+        return Err(CmsError::Dimension {
+            name: "K",
+            rows: k_rows,
+            cols: k_cols,
+            expected: "square".into(),
+        });
+    }
+    if m_rows != n || m_cols != n {
+        return Err(CmsError::Dimension {
+            name: "M",
+            rows: m_rows,
+            cols: m_cols,
+            expected: format!("{n}x{n} (the size of K)"),
+        });
+    }
+    Ok(n)
+}
+
 /// Checks a DOF map of `n` rows (length, component 1–6, no repeats) and the node list (no
 /// repeated id); returns the node coordinates by id.
 pub(crate) fn check_dofs_and_nodes(
@@ -247,23 +273,7 @@ impl Component {
         dofs: Vec<Dof>,
         nodes: &[Node],
     ) -> Result<Component, CmsError> {
-        let n = k.nrows();
-        if k.ncols() != n {
-            return Err(CmsError::Dimension {
-                name: "K",
-                rows: k.nrows(),
-                cols: k.ncols(),
-                expected: "square".into(),
-            });
-        }
-        if m.nrows() != n || m.ncols() != n {
-            return Err(CmsError::Dimension {
-                name: "M",
-                rows: m.nrows(),
-                cols: m.ncols(),
-                expected: format!("{n}x{n} (the size of K)"),
-            });
-        }
+        let n = check_square_pair((k.nrows(), k.ncols()), (m.nrows(), m.ncols()))?;
         let geo = check_dofs_and_nodes(n, &dofs, nodes)?;
         let rows: Vec<Vec<(usize, f64)>> = (0..n).map(|i| vec![(i, 1.0)]).collect();
         let status = vec![DofStatus::Kept; n];

@@ -219,23 +219,8 @@ impl SparseComponent {
         dofs: Vec<Dof>,
         nodes: &[Node],
     ) -> Result<SparseComponent, CmsError> {
-        let n = k.nrows();
-        if k.ncols() != n {
-            return Err(CmsError::Dimension {
-                name: "K",
-                rows: k.nrows(),
-                cols: k.ncols(),
-                expected: "square".into(),
-            });
-        }
-        if m.nrows() != n || m.ncols() != n {
-            return Err(CmsError::Dimension {
-                name: "M",
-                rows: m.nrows(),
-                cols: m.ncols(),
-                expected: format!("{n}x{n} (the size of K)"),
-            });
-        }
+        let n =
+            crate::component::check_square_pair((k.nrows(), k.ncols()), (m.nrows(), m.ncols()))?;
         let geo = crate::component::check_dofs_and_nodes(n, &dofs, nodes)?;
         nonfinite("K", k.as_ref())?;
         nonfinite("M", m.as_ref())?;
