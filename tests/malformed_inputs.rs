@@ -356,7 +356,7 @@ fn malformed_structures_fail_in_rotorvib_modes() {
         (
             "structure-negative-stiffness",
             &[
-                "structure-negative-stiffness/structure.toml:7:1: component `pair`: bushing 1: stiffness diagonal 1 is negative",
+                "structure-negative-stiffness/structure.toml:12:30: bushing 1: k entry 1 (tx) is negative, got -20000",
                 "1 problem",
             ][..],
         ),

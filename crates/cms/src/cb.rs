@@ -132,6 +132,14 @@ pub struct CbResult {
 /// assert_eq!(cb.reduced.m()[(1, 1)], 1.0); // M_qq = I exactly
 /// ```
 pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, CmsError> {
+    // Rigid-link dependent boundary DOFs become coordinates in place of independent ones.
+    let swapped;
+    let component = if cfg.boundary.iter().any(|d| is_dependent(component, *d)) {
+        swapped = component.with_dependent_coords(&cfg.boundary)?;
+        &swapped
+    } else {
+        component
+    };
     let name = component.name().to_string();
     let (b, i) = split_boundary(component, &cfg.boundary)?;
     let k = component.k().as_ref();
@@ -474,10 +482,17 @@ pub(crate) fn finish_reduction(
             _ => None,
         })
         .collect();
+    // Discrete dampers: Ĉ = Tᵀ C T (no structure to exploit: C is whatever the dampers give).
+    let cr = component.c.as_ref().map(|c| {
+        let mut x = t.transpose() * c * &t;
+        linalg::symmetrize(&mut x);
+        x
+    });
     let reduced = Component {
         name: name.clone(),
         k: kr,
         m: mr,
+        c: cr,
         coords: red_coords,
         nodes: component.nodes.clone(),
         phys: component.phys.clone(),
@@ -600,6 +615,15 @@ pub(crate) fn max_abs(a: faer::MatRef<'_, f64>) -> f64 {
     m
 }
 
+/// True for a DOF eliminated by a rigid link that is not (yet) a coordinate.
+fn is_dependent(component: &Component, d: Dof) -> bool {
+    component
+        .phys_index
+        .get(&d)
+        .is_some_and(|&p| component.status[p] == crate::DofStatus::Dependent)
+        && component.coord_index(d).is_none()
+}
+
 fn reason_not_coord(component: &Component, d: Dof) -> String {
     match component.phys_index.get(&d) {
         None => "not in the model".into(),
@@ -609,7 +633,7 @@ fn reason_not_coord(component: &Component, d: Dof) -> String {
             }
             crate::DofStatus::Fixed => "fixed by a single-point constraint".into(),
             crate::DofStatus::Dependent => {
-                "dependent on a rigid link; use its independent node".into()
+                "dependent on a rigid link (a boundary DOF only on the dense path, which maps it through the link)".into()
             }
             crate::DofStatus::Kept => "interior to an earlier reduction".into(),
         },

@@ -140,6 +140,8 @@ pub struct Component {
     pub(crate) name: String,
     pub(crate) k: Mat<f64>,
     pub(crate) m: Mat<f64>,
+    /// Viscous damping of the discrete dampers on the coordinates (N·s/m); `None` without any.
+    pub(crate) c: Option<Mat<f64>>,
     pub(crate) coords: Vec<Coord>,
     pub(crate) nodes: BTreeMap<u64, [f64; 3]>,
     /// Physical DOFs that can be recovered.
@@ -281,6 +283,7 @@ impl Component {
             name,
             k,
             m,
+            None,
             dofs.clone(),
             dofs,
             rows,
@@ -298,6 +301,7 @@ impl Component {
         name: &str,
         mut k: Mat<f64>,
         mut m: Mat<f64>,
+        c: Option<Mat<f64>>,
         coords_dofs: Vec<Dof>,
         phys: Vec<Dof>,
         rows: Vec<Vec<(usize, f64)>>,
@@ -351,6 +355,24 @@ impl Component {
             new_index[j] = r;
         }
         let removed: Vec<Dof> = removed_idx.iter().map(|&j| coords_dofs[j]).collect();
+        // A damper on a DOF with neither stiffness nor mass would make it a first-order
+        // coordinate, which the modal model cannot carry: say so rather than drop the damper.
+        let c = match c {
+            Some(mut c) => {
+                linalg::symmetrize(&mut c);
+                if let Some(&j) = removed_idx.iter().find(|&&j| c[(j, j)] != 0.0) {
+                    return Err(CmsError::Component {
+                        name: name.to_string(),
+                        reason: format!(
+                            "dof {} carries damping but neither stiffness nor mass; give it a stiffness or a mass",
+                            coords_dofs[j]
+                        ),
+                    });
+                }
+                Some(linalg::sub(c.as_ref(), &keep, &keep))
+            }
+            None => None,
+        };
         let kk = linalg::sub(k.as_ref(), &keep, &keep);
         let mk = linalg::sub(m.as_ref(), &keep, &keep);
         let coords_kept: Vec<Dof> = keep.iter().map(|&j| coords_dofs[j]).collect();
@@ -381,6 +403,7 @@ impl Component {
             name: name.to_string(),
             k: kk,
             m: mk,
+            c,
             coords: coords_kept.into_iter().map(Coord::Physical).collect(),
             nodes,
             phys,
@@ -412,6 +435,11 @@ impl Component {
     /// Mass on the coordinates (n×n).
     pub fn m(&self) -> &Mat<f64> {
         &self.m
+    }
+    /// Viscous damping of the discrete dampers on the coordinates (n×n, N·s/m, N·m·s/rad);
+    /// `None` when the component has none (its damping is then modal, added at the export).
+    pub fn c(&self) -> Option<&Mat<f64>> {
+        self.c.as_ref()
     }
     /// The generalized coordinates, in matrix order.
     pub fn coords(&self) -> &[Coord] {
@@ -452,6 +480,126 @@ impl Component {
 
     pub(crate) fn labels(&self) -> Vec<String> {
         self.coords.iter().map(|c| c.to_string()).collect()
+    }
+
+    /// The same component with the rigid-link dependent DOFs among `dofs` made coordinates,
+    /// each in place of one coordinate it depends on, so that they can be boundary DOFs.
+    ///
+    /// A dependent DOF is `u_d = r_d · q` (its recovery row). For dependent DOFs `d_k` with rows
+    /// `R` (p × n), pivots `p_k` are chosen among the coordinates that are not themselves in
+    /// `dofs` (Gaussian elimination with the largest entry), and the new coordinates are
+    /// `q'_{p_k} = r_k · q`, the others unchanged: `q' = P q`. Then `q = E q'` with `E = P⁻¹`,
+    /// which differs from the identity only in the pivot rows (`E_piv = R_pp⁻¹ [I on piv,
+    /// −R_pn on the rest]`), and `K' = Eᵀ K E`, `M' = Eᵀ M E`, `C' = Eᵀ C E` cost `O(n² p)`.
+    /// The recovery of every physical DOF is unchanged (`basis' = basis · E`), and the
+    /// dependent DOF's own row becomes the unit row of its coordinate.
+    ///
+    /// # Errors
+    /// [`CmsError::UnknownDof`] when a dependent DOF depends only on DOFs already in `dofs`
+    /// (its motion is fixed by them, so it cannot be an independent boundary DOF).
+    pub(crate) fn with_dependent_coords(&self, dofs: &[Dof]) -> Result<Component, CmsError> {
+        let n = self.coords.len();
+        let mut taken: Vec<bool> = self
+            .coords
+            .iter()
+            .map(|c| {
+                matches!(c, Coord::Physical(d) if dofs.contains(d))
+                    || !matches!(c, Coord::Physical(_))
+            })
+            .collect();
+        let mut pivots: Vec<usize> = Vec::new();
+        let mut elim: Vec<Vec<f64>> = Vec::new();
+        let mut orig: Vec<Vec<f64>> = Vec::new();
+        let mut new_dofs: Vec<Dof> = Vec::new();
+        for &d in dofs {
+            let Some(&p) = self.phys_index.get(&d) else {
+                continue;
+            };
+            if self.status[p] != DofStatus::Dependent || self.coord_index(d).is_some() {
+                continue;
+            }
+            if new_dofs.contains(&d) {
+                continue;
+            }
+            let r0 = self.recovery_row(d)?;
+            let scale = r0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let mut r = r0.clone();
+            for (k, &pk) in pivots.iter().enumerate() {
+                let f = r[pk] / elim[k][pk];
+                if f != 0.0 {
+                    for j in 0..n {
+                        r[j] -= f * elim[k][j];
+                    }
+                }
+            }
+            let best = (0..n)
+                .filter(|&j| !taken[j])
+                .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()));
+            let Some(j) = best.filter(|&j| r[j].abs() > 1e-10 * scale) else {
+                return Err(CmsError::UnknownDof {
+                    component: self.name.clone(),
+                    dof: d,
+                    reason: "dependent on a rigid link whose independent DOFs are already boundary DOFs (or fix it through other dependent boundary DOFs), so it cannot be a boundary DOF of its own".into(),
+                });
+            };
+            taken[j] = true;
+            pivots.push(j);
+            elim.push(r);
+            orig.push(r0);
+            new_dofs.push(d);
+        }
+        let np = pivots.len();
+        if np == 0 {
+            return Ok(self.clone());
+        }
+        // W = rows of E at the pivots: W[:, piv] = R_pp⁻¹, W[:, rest] = −R_pp⁻¹ R_pn.
+        let mut is_piv = vec![usize::MAX; n];
+        for (k, &j) in pivots.iter().enumerate() {
+            is_piv[j] = k;
+        }
+        let rpp = Mat::from_fn(np, np, |a, b| orig[a][pivots[b]]);
+        let rhs = Mat::from_fn(np, n, |a, j| {
+            if is_piv[j] != usize::MAX {
+                if is_piv[j] == a { 1.0 } else { 0.0 }
+            } else {
+                -orig[a][j]
+            }
+        });
+        let w = faer::linalg::solvers::Solve::solve(&rpp.partial_piv_lu(), &rhs);
+        // S = E − I: nonzero only in the pivot rows, S[piv_k, :] = W[k, :] − e_{piv_k}.
+        let s_rows = Mat::from_fn(np, n, |k, j| {
+            w[(k, j)] - if j == pivots[k] { 1.0 } else { 0.0 }
+        });
+        let congruence = |a: &Mat<f64>| -> Mat<f64> {
+            // A E = A + A[:, piv] S_rows; Eᵀ (A E) = A E + S_rowsᵀ (A E)[piv, :].
+            let a_piv = Mat::from_fn(n, np, |i, k| a[(i, pivots[k])]);
+            let ae = a + &a_piv * &s_rows;
+            let ae_piv = Mat::from_fn(np, n, |k, j| ae[(pivots[k], j)]);
+            let mut out = &ae + s_rows.transpose() * &ae_piv;
+            linalg::symmetrize(&mut out);
+            out
+        };
+        let e_full = {
+            let mut e = Mat::<f64>::identity(n, n);
+            for (k, &pk) in pivots.iter().enumerate() {
+                for j in 0..n {
+                    e[(pk, j)] = w[(k, j)];
+                }
+            }
+            e
+        };
+        let mut out = self.clone();
+        out.k = congruence(&self.k);
+        out.m = congruence(&self.m);
+        out.c = self.c.as_ref().map(congruence);
+        for (k, &pk) in pivots.iter().enumerate() {
+            out.coords[pk] = Coord::Physical(new_dofs[k]);
+        }
+        out.basis = Some(match &self.basis {
+            None => e_full,
+            Some(b) => b * &e_full,
+        });
+        Ok(out)
     }
 
     /// The recovery row `r` of a physical DOF: `u_dof = r · q` over the coordinates.

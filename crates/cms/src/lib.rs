@@ -73,11 +73,11 @@ pub use dof::{ComponentSet, Dof, Node, component_name, parse_boundary};
 pub use error::CmsError;
 pub use export::{
     Damping, ExportConfig, InputSpec, Load, Measure, ModalModel, OutputKind, OutputSpec, PointRef,
-    export_state_space,
+    TruncationError, export_state_space,
 };
 pub use model::{
-    Beam, Bushing, BushingLocation, LumpedMass, Model, Rbe2, Rod, RodMass, RodStiffness,
-    SparseMatrices, Spc,
+    Beam, Bushing, BushingLocation, Damper, DamperKind, LumpedMass, Model, Rbe2, Rod, RodMass,
+    RodStiffness, SparseMatrices, Spc,
 };
 pub use modes::{Modes, ModesConfig, normal_modes};
 pub use rotor::{

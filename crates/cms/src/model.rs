@@ -176,6 +176,42 @@ impl Bushing {
     }
 }
 
+/// What a discrete damper resists.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DamperKind {
+    /// An axial dashpot (NASTRAN CDAMP/CVISC along the line of two nodes, a rod's damping):
+    /// `c` on the relative velocity along the unit vector from a to b, N·s/m.
+    Axial {
+        /// Damping coefficient, N·s/m.
+        c_n_s_m: f64,
+    },
+    /// A 6×6 viscous damping (a CBUSH's `B`) on the relative velocity of the point `location`,
+    /// global axes, order tx, ty, tz, rx, ry, rz (N·s/m, N·m·s/rad); symmetric, with the same
+    /// geometry as a [`Bushing`]'s stiffness.
+    Bushing {
+        /// 6×6 damping, global axes (boxed: it is large beside the axial variant).
+        damping: Box<[[f64; 6]; 6]>,
+        /// Where it acts.
+        location: BushingLocation,
+    },
+}
+
+/// A discrete viscous damper between two nodes or from a node to ground: its force is
+/// `C v` on the relative velocity, so the structure gets a physical damping matrix C beside K
+/// and M (a seat support's damper, an engine mount's), and the exported plant carries the
+/// full modal damping matrix `Φᵀ C Φ` instead of a diagonal one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Damper {
+    /// Element id (dampers are numbered apart from the other elements).
+    pub id: u64,
+    /// First node.
+    pub a: u64,
+    /// Second node; `None` grounds the damper (an axial damper needs two nodes).
+    pub b: Option<u64>,
+    /// What it resists.
+    pub kind: DamperKind,
+}
+
 /// A lumped mass with rotary inertia whose centre is offset from its node.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LumpedMass {
@@ -261,6 +297,8 @@ pub struct Model {
     pub rbe2: Vec<Rbe2>,
     /// Single-point constraints.
     pub spcs: Vec<Spc>,
+    /// Discrete viscous dampers.
+    pub dampers: Vec<Damper>,
 }
 
 fn bad(what: String, reason: impl Into<String>) -> CmsError {
@@ -288,6 +326,36 @@ fn check_nonneg(what: &str, name: &str, v: f64) -> Result<(), CmsError> {
         ));
     }
     Ok(())
+}
+
+/// Checks a bushing's or damper's 6×6 matrix: finite, symmetric (to 1e-9 of its largest
+/// entry), non-negative diagonal.
+fn check_six(what: &str, quantity: &str, s: &[[f64; 6]; 6]) -> Result<Mat<f64>, CmsError> {
+    let ks = Mat::from_fn(6, 6, |i, j| s[i][j]);
+    let kmax = crate::linalg::max_abs(ks.as_ref());
+    for i in 0..6 {
+        for j in 0..6 {
+            if !ks[(i, j)].is_finite() {
+                return Err(bad(
+                    what.to_string(),
+                    format!("{quantity} entries must be finite"),
+                ));
+            }
+            if (ks[(i, j)] - ks[(j, i)]).abs() > 1e-9 * kmax {
+                return Err(bad(
+                    what.to_string(),
+                    format!("{quantity} is not symmetric at ({}, {})", i + 1, j + 1),
+                ));
+            }
+        }
+        if ks[(i, i)] < 0.0 {
+            return Err(bad(
+                what.to_string(),
+                format!("{quantity} diagonal {} is negative", i + 1),
+            ));
+        }
+    }
+    Ok(ks)
 }
 
 /// Where element matrices are added: a dense matrix, or triplets (duplicates mean a sum).
@@ -354,6 +422,7 @@ impl Sink {
 struct Scatter {
     k: Sink,
     m: Sink,
+    c: Sink,
 }
 
 /// Sparse K and M (both triangles stored) with the DOF of each row.
@@ -363,6 +432,8 @@ pub type SparseMatrices = (SparseColMat<usize, f64>, SparseColMat<usize, f64>, V
 struct Assembled {
     k: Sink,
     m: Sink,
+    /// `None` without dampers.
+    c: Option<Sink>,
     nf: usize,
     coord_dofs: Vec<Dof>,
     all_dofs: Vec<Dof>,
@@ -390,6 +461,7 @@ impl Model {
             name,
             a.k.into_dense(a.nf),
             a.m.into_dense(a.nf),
+            a.c.map(|c| c.into_dense(a.nf)),
             a.coord_dofs,
             a.all_dofs,
             a.rows,
@@ -408,6 +480,12 @@ impl Model {
     /// # Errors
     /// As [`Model::build`].
     pub fn sparse_matrices(&self) -> Result<SparseMatrices, CmsError> {
+        if let Some(dp) = self.dampers.first() {
+            return Err(bad(
+                format!("damper {}", dp.id),
+                "the sparse matrices carry K and M only; a model with dampers is built with Model::build",
+            ));
+        }
         let a = self.assemble(false)?;
         Ok((a.k.into_sparse(a.nf), a.m.into_sparse(a.nf), a.coord_dofs))
     }
@@ -559,6 +637,7 @@ impl Model {
         let mut sc = Scatter {
             k: Sink::new(nf, dense),
             m: Sink::new(nf, dense),
+            c: Sink::new(nf, dense),
         };
         let scatter = |a: &mut Sink, e: &Mat<f64>, nodes_idx: &[usize]| {
             let dofs: Vec<usize> = nodes_idx
@@ -691,27 +770,7 @@ impl Model {
                     id: bu.id,
                 });
             }
-            let ks = Mat::from_fn(6, 6, |i, j| bu.stiffness[i][j]);
-            let kmax = crate::linalg::max_abs(ks.as_ref());
-            for i in 0..6 {
-                for j in 0..6 {
-                    if !ks[(i, j)].is_finite() {
-                        return Err(bad(what, "stiffness entries must be finite"));
-                    }
-                    if (ks[(i, j)] - ks[(j, i)]).abs() > 1e-9 * kmax {
-                        return Err(bad(
-                            what,
-                            format!("stiffness is not symmetric at ({}, {})", i + 1, j + 1),
-                        ));
-                    }
-                }
-                if ks[(i, i)] < 0.0 {
-                    return Err(bad(
-                        what,
-                        format!("stiffness diagonal {} is negative", i + 1),
-                    ));
-                }
-            }
+            let ks = check_six(&what, "stiffness", &bu.stiffness)?;
             let (ia, xa) = node(&what, bu.a)?;
             match bu.b {
                 Some(b) => {
@@ -779,6 +838,67 @@ impl Model {
             );
         }
 
+        let mut ids = HashSet::new();
+        let mut any_damper = false;
+        for dp in &self.dampers {
+            let what = format!("damper {}", dp.id);
+            if !ids.insert(dp.id) {
+                return Err(CmsError::DuplicateElement {
+                    kind: "damper",
+                    id: dp.id,
+                });
+            }
+            let (ia, xa) = node(&what, dp.a)?;
+            let b = match dp.b {
+                Some(b) => Some(node(&what, b)?),
+                None => None,
+            };
+            match (&dp.kind, b) {
+                (&DamperKind::Axial { c_n_s_m }, Some((ib, xb))) => {
+                    check_nonneg(&what, "c_n_s_m", c_n_s_m)?;
+                    let d = sub3(xb, xa);
+                    let l = norm3(d);
+                    if l <= 0.0 {
+                        return Err(bad(
+                            what,
+                            "its nodes coincide: an axial damper needs a line between them",
+                        ));
+                    }
+                    // The same pattern as a rod's stiffness, on velocities.
+                    let e = elements::rod_stiffness(scale3(d, 1.0 / l), c_n_s_m);
+                    scatter(&mut sc.c, &e, &[ia, ib]);
+                }
+                (DamperKind::Axial { .. }, None) => {
+                    return Err(bad(what, "an axial damper needs two nodes"));
+                }
+                (DamperKind::Bushing { damping, location }, b) => {
+                    let cs = check_six(&what, "damping", damping)?;
+                    let location = *location;
+                    match b {
+                        Some((ib, xb)) => {
+                            let p = match location {
+                                BushingLocation::NodeA => xa,
+                                BushingLocation::Midpoint => {
+                                    scale3([xa[0] + xb[0], xa[1] + xb[1], xa[2] + xb[2]], 0.5)
+                                }
+                                BushingLocation::Point(p) => p,
+                            };
+                            let e = elements::bushing_two(&cs, xa, xb, p);
+                            scatter(&mut sc.c, &e, &[ia, ib]);
+                        }
+                        None => {
+                            let p = match location {
+                                BushingLocation::NodeA | BushingLocation::Midpoint => xa,
+                                BushingLocation::Point(p) => p,
+                            };
+                            scatter(&mut sc.c, &elements::bushing_ground(&cs, xa, p), &[ia]);
+                        }
+                    }
+                }
+            }
+            any_damper = true;
+        }
+
         let mut status = vec![DofStatus::Kept; ndof];
         let mut fixed_list = Vec::new();
         let mut dep_list = Vec::new();
@@ -795,6 +915,7 @@ impl Model {
         Ok(Assembled {
             k: sc.k,
             m: sc.m,
+            c: any_damper.then_some(sc.c),
             nf,
             coord_dofs,
             all_dofs,

@@ -286,6 +286,7 @@ impl SparseComponent {
             name: name.to_string(),
             k: Mat::zeros(0, 0),
             m: Mat::zeros(0, 0),
+            c: None,
             coords,
             nodes: geo,
             phys: dofs,

@@ -66,6 +66,8 @@ pub struct System {
     pub(crate) components: Vec<Component>,
     pub(crate) k: Mat<f64>,
     pub(crate) m: Mat<f64>,
+    /// Global viscous damping of the discrete dampers; `None` without any.
+    pub(crate) c: Option<Mat<f64>>,
     /// `(component index, coordinate)` of each global coordinate (its first owner).
     pub(crate) coords: Vec<(usize, Coord)>,
     /// `local[c][j]` = global index of coordinate j of component c.
@@ -333,10 +335,26 @@ pub fn assemble(components: Vec<Component>, cfg: &JoinConfig) -> Result<System, 
             }
         }
     }
+    // Discrete dampers add like stiffness; without any the system has no C.
+    let c = components.iter().any(|c| c.c().is_some()).then(|| {
+        let mut c = Mat::zeros(n, n);
+        for (ci, comp) in components.iter().enumerate() {
+            if let Some(cc) = comp.c() {
+                let l = &local[ci];
+                for j in 0..comp.n_coords() {
+                    for i in 0..comp.n_coords() {
+                        c[(l[i], l[j])] += cc[(i, j)];
+                    }
+                }
+            }
+        }
+        c
+    });
     Ok(System {
         components,
         k,
         m,
+        c,
         coords,
         local,
         report,
@@ -350,6 +368,7 @@ impl System {
         System {
             k: component.k().clone(),
             m: component.m().clone(),
+            c: component.c().cloned(),
             coords: component.coords().iter().map(|c| (0, *c)).collect(),
             local: vec![(0..n).collect()],
             components: vec![component],
@@ -367,6 +386,10 @@ impl System {
     /// Global mass (n×n).
     pub fn m(&self) -> &Mat<f64> {
         &self.m
+    }
+    /// Global viscous damping of the discrete dampers (n×n, N·s/m); `None` without any.
+    pub fn c(&self) -> Option<&Mat<f64>> {
+        self.c.as_ref()
     }
     /// Number of global coordinates.
     pub fn n_coords(&self) -> usize {

@@ -101,6 +101,8 @@ fn static_response_equals_stiffness_solve() {
             cutoff_hz: 1e12,
             damping: Damping::Uniform(0.02),
             rigid_threshold_hz: 1e-3,
+            residual_vectors: false,
+            error_freq_hz: Vec::new(),
         },
     )
     .unwrap();
@@ -219,6 +221,8 @@ fn harmonic_response_satisfies_equilibrium() {
                 beta_s: beta,
             },
             rigid_threshold_hz: 1e-3,
+            residual_vectors: false,
+            error_freq_hz: Vec::new(),
         },
     )
     .unwrap();
@@ -287,6 +291,8 @@ fn recovery_through_craig_bampton_is_exact() {
         cutoff_hz: 1e12,
         damping: Damping::Uniform(0.01),
         rigid_threshold_hz: 1e-3,
+        residual_vectors: false,
+        error_freq_hz: Vec::new(),
     };
     let g_full = static_gain(
         &export_state_space(&full, &out, &inp, &ecfg)
@@ -340,6 +346,8 @@ fn free_free_export_keeps_rigid_modes() {
             cutoff_hz: 500.0,
             damping: Damping::Uniform(0.02),
             rigid_threshold_hz: 1e-2,
+            residual_vectors: false,
+            error_freq_hz: Vec::new(),
         },
     )
     .unwrap();
@@ -375,6 +383,8 @@ fn channel_errors() {
         cutoff_hz: 100.0,
         damping: Damping::Uniform(0.02),
         rigid_threshold_hz: 1e-2,
+        residual_vectors: false,
+        error_freq_hz: Vec::new(),
     };
     let inp = [InputSpec::node_force("cant", 1, 'x').unwrap()];
     let e = export_state_space(

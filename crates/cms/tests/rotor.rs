@@ -806,6 +806,8 @@ fn attach_to_modal_plant_equals_design_closure() {
         cutoff_hz: 1e3,
         damping: Damping::Uniform(0.03),
         rigid_threshold_hz: 1e-3,
+        residual_vectors: false,
+        error_freq_hz: Vec::new(),
     };
     let plant = export_state_space(&sys, &outs, &ins, &cfg).unwrap();
     let rotor = RotorModel::new(config(

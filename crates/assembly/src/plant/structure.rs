@@ -68,7 +68,7 @@ pub(crate) fn build_structure_plant(
             return;
         }
     };
-    let model = match load_structure(&path, &text) {
+    let mut model = match load_structure(&path, &text) {
         Ok(m) => m,
         Err(e) => {
             report_structure_error(&e, &rel.span(), d);
@@ -123,8 +123,26 @@ pub(crate) fn build_structure_plant(
         .as_ref()
         .filter(|r| r.get_ref().enabled.unwrap_or(true))
         .and_then(|r| rotor_config(r, rotor, &built.channels, d).map(|c| (r, c)));
-    match crate::structure::export_structure(&model) {
+    // The truncation error of the exported plant is checked at N_b/rev.
+    let error_freq_hz: Vec<f64> = rotor.map(|r| r.nb_per_rev_hz()).into_iter().collect();
+    match crate::structure::export_structure(&model, &error_freq_hz) {
         Ok(mm) => {
+            model.export_summary = Some(crate::structure::ExportSummary::of(&mm));
+            if mm.damping_matrix.is_some() {
+                let why = "the structure's discrete dampers give a full modal damping matrix";
+                if let Some(f) = &p.flight {
+                    d.at(
+                        &f.span(),
+                        format!("plant.flight needs a plant with modal damping only: {why}"),
+                    );
+                }
+                if let Some((r, _)) = &rotor_cfg {
+                    d.at(
+                        &r.span(),
+                        format!("plant.rotor needs a plant with modal damping only: {why}"),
+                    );
+                }
+            }
             let mut axes = model.output_axes.clone();
             if let (Some(f), Some(_)) = (&p.flight, &rotor_cfg) {
                 d.at(

@@ -59,6 +59,10 @@ pub struct Summary {
     pub rotor: RotorSummary,
     /// One entry per analysis, in file order.
     pub analyses: Vec<AnalysisSummary>,
+    /// A structure plant's export: modes, residual pseudo-modes, and its truncation error at
+    /// N_b/rev against the full model (absent for other plants).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structure_plant: Option<crate::structure::ExportSummary>,
 }
 
 /// The rotor in `summary.json`.
@@ -182,6 +186,10 @@ pub fn run_with_progress(
                 nb_per_rev_hz: model.rotor.nb_per_rev_hz(),
             },
             analyses: Vec::new(),
+            structure_plant: model
+                .structure
+                .as_ref()
+                .and_then(|s| s.export_summary.clone()),
         },
         tables: Vec::new(),
         lines: Vec::new(),
@@ -189,6 +197,9 @@ pub fn run_with_progress(
     };
     out.lines
         .extend(model.warnings.iter().map(|w| format!("warning: {w}")));
+    if let Some(s) = &out.summary.structure_plant {
+        out.lines.extend(crate::structure::export_lines(s));
+    }
     let analyses = model.analyses.clone();
     for (index, a) in analyses.iter().enumerate() {
         let steps = match &a.kind {

@@ -4,12 +4,15 @@
 use super::*;
 use crate::diag::Diagnostics;
 use rotorvib_cms::{
-    Beam, Bushing, BushingLocation, CbConfig, Component, Damping, Dof, InputSpec, JoinConfig,
-    Joint, Load, LumpedMass, Measure, ModeSelection, Model, Node, NodeMatching, OutputKind,
-    OutputSpec, PointRef, Rbe2, Rod, RodMass, RodStiffness, Spc,
+    Beam, Bushing, BushingLocation, CbConfig, Component, Damper, DamperKind, Damping, Dof,
+    InputSpec, JoinConfig, Joint, Load, LumpedMass, Measure, ModeSelection, Model, Node,
+    NodeMatching, OutputKind, OutputSpec, PointRef, Rbe2, Rod, RodMass, RodStiffness, Spc,
 };
 use std::collections::{BTreeSet, HashMap, HashSet};
 use toml::Spanned;
+
+/// The six components of a node in NASTRAN order, for messages.
+const DOF_NAMES: [&str; 6] = ["tx", "ty", "tz", "rx", "ry", "rz"];
 
 pub(crate) fn d_len(d: &Diagnostics) -> usize {
     d.clone().into_items().len()
@@ -96,6 +99,19 @@ pub(crate) fn element_model(
                 None
             }
         };
+        let damping = rs
+            .c_n_s_m
+            .as_ref()
+            .map(|c| nonneg_finite(d, c, &format!("{what}: c_n_s_m")));
+        if let (Some((a, b)), Some(c_n_s_m)) = (ends, damping) {
+            let id = model.dampers.len() as u64 + 1;
+            model.dampers.push(Damper {
+                id,
+                a,
+                b: Some(b),
+                kind: DamperKind::Axial { c_n_s_m },
+            });
+        }
         if let (Some((a, b)), Some(stiffness), Some(mass)) = (ends, stiffness, mass) {
             model.rods.push(Rod {
                 id,
@@ -143,6 +159,17 @@ pub(crate) fn element_model(
                         format!("{what}: k needs 6 finite values (tx, ty, tz, rx, ry, rz)"),
                     );
                     None
+                } else if let Some(i) = kv.iter().position(|x| *x < 0.0) {
+                    d.at(
+                        &span(k),
+                        format!(
+                            "{what}: k entry {} ({}) is negative, got {}; a stiffness must be non-negative",
+                            i + 1,
+                            DOF_NAMES[i],
+                            kv[i]
+                        ),
+                    );
+                    None
                 } else {
                     let mut s = [[0.0; 6]; 6];
                     for i in 0..6 {
@@ -155,6 +182,17 @@ pub(crate) fn element_model(
                 let x = sm.get_ref();
                 if x.len() != 6 || x.iter().any(|r| r.len() != 6) {
                     d.at(&span(sm), format!("{what}: stiffness must be a 6×6 matrix"));
+                    None
+                } else if let Some(i) = (0..6).find(|&i| x[i][i] < 0.0) {
+                    d.at(
+                        &span(sm),
+                        format!(
+                            "{what}: stiffness diagonal {} ({}) is negative, got {}; a stiffness must be non-negative",
+                            i + 1,
+                            DOF_NAMES[i],
+                            x[i][i]
+                        ),
+                    );
                     None
                 } else {
                     let mut s = [[0.0; 6]; 6];
@@ -214,6 +252,45 @@ pub(crate) fn element_model(
             }
             _ => None,
         };
+        let damping = bs.c.as_ref().and_then(|c| {
+            let cv = c.get_ref();
+            if cv.len() != 6 || cv.iter().any(|x| !x.is_finite()) {
+                d.at(
+                    &span(c),
+                    format!("{what}: c needs 6 finite values (tx, ty, tz, rx, ry, rz)"),
+                );
+                None
+            } else if let Some(i) = cv.iter().position(|x| *x < 0.0) {
+                d.at(
+                    &span(c),
+                    format!(
+                        "{what}: c entry {} ({}) is negative, got {}; a damping must be non-negative",
+                        i + 1,
+                        DOF_NAMES[i],
+                        cv[i]
+                    ),
+                );
+                None
+            } else {
+                let mut s = [[0.0; 6]; 6];
+                for i in 0..6 {
+                    s[i][i] = cv[i];
+                }
+                Some(s)
+            }
+        });
+        if let (Some((a, b)), Some(damping), Some(location)) = (ends, damping, location) {
+            let id = model.dampers.len() as u64 + 1;
+            model.dampers.push(Damper {
+                id,
+                a,
+                b,
+                kind: DamperKind::Bushing {
+                    damping: Box::new(damping),
+                    location,
+                },
+            });
+        }
         if let (Some((a, b)), Some(stiffness), Some(location)) = (ends, stiffness, location) {
             model.bushings.push(Bushing {
                 id,
@@ -348,13 +425,15 @@ pub(crate) fn validate_cb(
         }
     };
     if let (Some(c), Some(b)) = (component, &boundary) {
-        let dofs: HashSet<Dof> = c.physical_dofs().iter().map(|(dof, _)| *dof).collect();
+        let dofs: HashMap<Dof, rotorvib_cms::DofStatus> = c.physical_dofs().into_iter().collect();
         for dof in b {
             match c.coord_index(*dof) {
                 Some(_) => {}
-                None if dofs.contains(dof) => d.at(
+                // A rigid-link dependent DOF is mapped through its link by the reduction.
+                None if dofs.get(dof) == Some(&rotorvib_cms::DofStatus::Dependent) => {}
+                None if dofs.contains_key(dof) => d.at(
                     &span(&cb.boundary),
-                    format!("component `{cname}`: boundary dof {dof} is not free (fixed, dependent, or removed for lack of stiffness and mass)"),
+                    format!("component `{cname}`: boundary dof {dof} is not free (fixed, or removed for lack of stiffness and mass)"),
                 ),
                 None => d.at(
                     &span(&cb.boundary),

@@ -385,6 +385,11 @@ pub fn load_structure(file: &Path, text: &str) -> Result<StructureModel, Structu
         .export
         .as_ref()
         .map(|e| nonneg_finite(&mut d, &e.get_ref().cutoff_hz, "export.cutoff_hz"));
+    let residual_vectors = spec
+        .export
+        .as_ref()
+        .and_then(|e| e.get_ref().residual_vectors.as_ref())
+        .is_some_and(|r| *r.get_ref());
     let mut channel_names: HashSet<String> = HashSet::new();
     let mut outputs = Vec::new();
     let mut output_axes = Vec::new();
@@ -418,6 +423,8 @@ pub fn load_structure(file: &Path, text: &str) -> Result<StructureModel, Structu
         join: join.expect("validated"),
         damping,
         cutoff_hz,
+        residual_vectors,
+        export_summary: None,
         outputs,
         output_axes,
         inputs,
@@ -609,6 +616,22 @@ pub(crate) fn build_component(
                     }
                 },
             };
+            // A negative diagonal stiffness is reported at the `k` key, with its row and DOF.
+            if let (Some(k), Some(dofs), Some(ks)) = (&k, &dofs, &c.k)
+                && let Some(i) = (0..k.nrows().min(k.ncols())).find(|&i| k[(i, i)] < 0.0)
+            {
+                let dof = dofs
+                    .get(i)
+                    .map_or_else(String::new, |dof| format!(" (dof {dof})"));
+                d.at(
+                    &span(ks),
+                    format!(
+                        "k: diagonal entry {} of K{dof} is negative, got {}; a stiffness matrix has a non-negative diagonal",
+                        i + 1,
+                        k[(i, i)]
+                    ),
+                );
+            }
             match (k, m, dofs, d_len(d) == before) {
                 (Some(k), Some(m), Some(dofs), true) => {
                     match Component::from_matrices(&cname, k, m, dofs, &nodes) {

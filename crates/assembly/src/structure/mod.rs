@@ -150,6 +150,8 @@ pub struct RodSpec {
     pub e_pa: Option<Spanned<f64>>,
     /// Area, m².
     pub area_m2: Option<Spanned<f64>>,
+    /// Axial viscous damping in parallel with the rod, N·s/m (a dashpot; none when omitted).
+    pub c_n_s_m: Option<Spanned<f64>>,
     /// Total mass, kg (massless when omitted).
     pub mass_kg: Option<Spanned<f64>>,
     /// `"consistent"` or `"lumped"` (required with `mass_kg`).
@@ -168,6 +170,9 @@ pub struct BushingSpec {
     pub k: Option<Spanned<Vec<f64>>>,
     /// Full symmetric 6×6 stiffness, global axes.
     pub stiffness: Option<Spanned<Vec<Vec<f64>>>>,
+    /// Diagonal viscous damping tx, ty, tz, rx, ry, rz (N·s/m, N·m·s/rad) in parallel with the
+    /// stiffness, at the same point (a CBUSH's B); none when omitted.
+    pub c: Option<Spanned<Vec<f64>>>,
     /// `"node_a"`, `"midpoint"` or `"point"` (default: midpoint between two nodes, node a when
     /// grounded).
     pub location: Option<Spanned<String>>,
@@ -280,6 +285,9 @@ pub struct DampingSpec {
 pub struct ExportSpec {
     /// Keep the modes of the assembly up to this frequency, Hz.
     pub cutoff_hz: Spanned<f64>,
+    /// Add residual vectors for the forces (the static flexibility of the truncated modes as
+    /// extra pseudo-modes); off when omitted.
+    pub residual_vectors: Option<Spanned<bool>>,
 }
 
 /// `[[sensors]]`: an output channel.
@@ -359,12 +367,86 @@ pub struct StructureModel {
     pub damping: Option<Damping>,
     /// Export cutoff, Hz (needed for the plant).
     pub cutoff_hz: Option<f64>,
+    /// Residual vectors for the forces in the exported plant.
+    pub residual_vectors: bool,
+    /// What the last export of the plant found (set by the scenario's plant builder).
+    pub export_summary: Option<ExportSummary>,
     /// Output channels.
     pub outputs: Vec<OutputSpec>,
     /// Axis name of each output (`x`, `y`, `z`, `axial`, or the sensor's `axis`).
     pub output_axes: Vec<String>,
     /// Input channels.
     pub inputs: Vec<InputSpec>,
+}
+
+/// What the export of a structure plant found, for the run's output and `summary.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ExportSummary {
+    /// Modes kept (rigid-body modes included).
+    pub modes: usize,
+    /// Residual pseudo-modes added after them.
+    pub residual_pseudo_modes: usize,
+    /// The plant carries a full modal damping matrix (discrete dampers).
+    pub damping_matrix: bool,
+    /// The truncation error against the full model at each frequency checked (N_b/rev).
+    pub truncation_error: Vec<TruncationErrorSummary>,
+}
+
+/// One frequency of [`ExportSummary::truncation_error`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TruncationErrorSummary {
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// `‖G − G_full‖_F / ‖G_full‖_F` over every sensor and force.
+    pub rel_error: f64,
+    /// `max |G_ij − G_full,ij| / max |G_full,ij|`.
+    pub max_entry_rel_error: f64,
+}
+
+impl ExportSummary {
+    /// The summary of an exported plant.
+    pub fn of(mm: &ModalModel) -> ExportSummary {
+        ExportSummary {
+            modes: mm.omega_rad_s.len() - mm.n_residual,
+            residual_pseudo_modes: mm.n_residual,
+            damping_matrix: mm.damping_matrix.is_some(),
+            truncation_error: mm
+                .truncation_error
+                .iter()
+                .map(|t| TruncationErrorSummary {
+                    freq_hz: t.freq_hz,
+                    rel_error: t.rel_error,
+                    max_entry_rel_error: t.max_entry_rel_error,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The run's lines about a structure plant's export: its size and, at each frequency
+/// checked, its truncation error against the full model.
+pub fn export_lines(s: &ExportSummary) -> Vec<String> {
+    let mut lines = vec![format!(
+        "structure plant: {} modes{}{}",
+        s.modes,
+        if s.residual_pseudo_modes > 0 {
+            format!(" + {} residual pseudo-modes", s.residual_pseudo_modes)
+        } else {
+            String::new()
+        },
+        if s.damping_matrix {
+            ", full modal damping matrix (discrete dampers)"
+        } else {
+            ""
+        }
+    )];
+    for t in &s.truncation_error {
+        lines.push(format!(
+            "structure plant: truncation error at {:.4} Hz against the full model: {:.3e} (largest entry {:.3e})",
+            t.freq_hz, t.rel_error, t.max_entry_rel_error
+        ));
+    }
+    lines
 }
 
 /// Which components are reduced when the system is built.
@@ -595,12 +677,17 @@ pub fn mode_table(
 
 /// The modal state space of the structure with its sensors and forces: components reduced as
 /// their `cb` tables say, assembled, modes kept up to `export.cutoff_hz`, damped as `[damping]`
-/// says (see `rotorvib_cms::export_state_space`).
+/// says (see `rotorvib_cms::export_state_space`), with residual vectors for the forces when
+/// `[export] residual_vectors = true`, and the truncation error against the full model at each
+/// of `error_freq_hz` (Hz; a scenario passes N_b/rev).
 ///
 /// # Errors
 /// [`StructureError::Missing`] without `[export]`, `[damping]`, sensors or forces;
 /// [`StructureError::Build`] for a failed reduction, assembly, eigenproblem or channel.
-pub fn export_structure(model: &StructureModel) -> Result<ModalModel, StructureError> {
+pub fn export_structure(
+    model: &StructureModel,
+    error_freq_hz: &[f64],
+) -> Result<ModalModel, StructureError> {
     let missing = |what: &str| StructureError::Missing {
         file: model.file.clone(),
         what: what.to_string(),
@@ -623,6 +710,8 @@ pub fn export_structure(model: &StructureModel) -> Result<ModalModel, StructureE
         cutoff_hz,
         damping,
         rigid_threshold_hz: model.rigid_threshold_hz,
+        residual_vectors: model.residual_vectors,
+        error_freq_hz: error_freq_hz.to_vec(),
     };
     export_state_space(&sys, &model.outputs, &model.inputs, &cfg)
         .map_err(model.build_err("state-space export".into()))
@@ -674,6 +763,6 @@ pub fn export_structure(model: &StructureModel) -> Result<ModalModel, StructureE
 pub fn structure_plant(
     model: &StructureModel,
 ) -> Result<(StateSpace, Vec<String>), StructureError> {
-    let mm = export_structure(model)?;
+    let mm = export_structure(model, &[])?;
     Ok((mm.state_space, model.output_axes.clone()))
 }

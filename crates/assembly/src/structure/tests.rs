@@ -322,7 +322,7 @@ node = 1
 direction = "x"
 "#;
     let s = load(text).unwrap();
-    let mm = export_structure(&s).unwrap();
+    let mm = export_structure(&s, &[]).unwrap();
     assert!((mm.omega_rad_s[0] - 20.0).abs() < 1e-9);
     let (ss, axes) = structure_plant(&s).unwrap();
     assert_eq!(axes, vec!["x".to_string()]);
@@ -334,4 +334,126 @@ direction = "x"
         g += c[(0, i)] * b[(i + 1, 0)] / w2;
     }
     assert!((g - 1.0 / 800.0).abs() < 1e-12, "{g}");
+}
+
+#[test]
+fn a_negative_stiffness_is_reported_at_its_own_line() {
+    let text = r#"
+[[components]]
+name = "pair"
+kind = "elements"
+nodes = [{ id = 1, xyz_m = [0.0, 0.0, 0.0] }, { id = 2, xyz_m = [0.0, 0.0, 0.0] }]
+bushings = [
+  { id = 1, nodes = [1], k = [1e4, 1e7, 1e7, 0.0, 0.0, 0.0] },
+  { id = 2, nodes = [1, 2], k = [1e4, 1e7, -3.0, 0.0, 0.0, 0.0] },
+  { id = 3, nodes = [2], stiffness = [[1e4, 0, 0, 0, 0, 0], [0, 1e4, 0, 0, 0, 0], [0, 0, 1e4, 0, 0, 0], [0, 0, 0, -1.0, 0, 0], [0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]] },
+]
+masses = [{ id = 1, node = 1, mass_kg = 2.0 }, { id = 2, node = 2, mass_kg = 1.0 }]
+"#;
+    let got = lines(&load(text).unwrap_err());
+    assert_eq!(got.len(), 2, "{got:?}");
+    assert_eq!(got[0].0, 8, "{got:?}");
+    assert!(
+        got[0]
+            .1
+            .contains("bushing 2: k entry 3 (tz) is negative, got -3"),
+        "{got:?}"
+    );
+    assert_eq!(got[1].0, 9, "{got:?}");
+    assert!(
+        got[1]
+            .1
+            .contains("bushing 3: stiffness diagonal 4 (rx) is negative"),
+        "{got:?}"
+    );
+    // A matrix component: the `k` key's line names the row and its DOF.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("k.mtx"),
+        "%%MatrixMarket matrix array real general\n2 2\n150\n-50\n-50\n-5\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("m.mtx"),
+        "%%MatrixMarket matrix array real general\n2 2\n1\n0\n0\n2\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("dofs.csv"), "grid,component\n1,3\n2,3\n").unwrap();
+    let text = "[[components]]\nname = \"pair\"\nkind = \"matrices\"\nk = \"k.mtx\"\nm = \"m.mtx\"\ndof_map = \"dofs.csv\"\n";
+    let got = lines(&load_structure(&dir.path().join("pair.toml"), text).unwrap_err());
+    assert_eq!(got.len(), 1, "{got:?}");
+    assert_eq!(got[0].0, 4, "{got:?}");
+    assert!(
+        got[0]
+            .1
+            .contains("diagonal entry 2 of K (dof 2.3) is negative, got -5"),
+        "{got:?}"
+    );
+}
+
+const PAIR_WITH_DAMPER: &str = r#"
+[[components]]
+name = "pair"
+kind = "elements"
+nodes = [{ id = 1, xyz_m = [0.0, 0.0, 0.0] }, { id = 2, xyz_m = [0.0, 0.0, 0.0] }]
+bushings = [
+  { id = 1, nodes = [1], k = [2e4, 1e7, 1e7, 0.0, 0.0, 0.0] },
+  { id = 2, nodes = [1, 2], k = [1e4, 1e7, 1e7, 0.0, 0.0, 0.0], c = [30.0, 0.0, 0.0, 0.0, 0.0, 0.0] },
+]
+masses = [{ id = 1, node = 1, mass_kg = 2.0 }, { id = 2, node = 2, mass_kg = 1.0 }]
+[damping]
+kind = "uniform"
+zeta = 0.0
+[export]
+cutoff_hz = 15.0
+residual_vectors = true
+[[sensors]]
+name = "m2.ax"
+kind = "translation"
+component = "pair"
+node = 2
+direction = "x"
+measure = "acceleration"
+[[forces]]
+name = "m1.fx"
+kind = "force"
+component = "pair"
+node = 1
+direction = "x"
+"#;
+
+/// A bushing's `c` gives the plant a full modal damping matrix; `residual_vectors` adds one
+/// pseudo-mode for the force; the truncation error is reported at the asked frequency and the
+/// export summary says all of it.
+#[test]
+fn bushing_damping_and_residual_vectors_reach_the_plant() {
+    let s = load(PAIR_WITH_DAMPER).unwrap();
+    assert!(s.residual_vectors);
+    let mm = export_structure(&s, &[25.0]).unwrap();
+    assert!(mm.damping_matrix.is_some());
+    // One x mode below 15 Hz (11.25 Hz), the other x mode's flexibility as a pseudo-mode.
+    assert_eq!(mm.n_residual, 1);
+    let summary = ExportSummary::of(&mm);
+    assert_eq!(summary.residual_pseudo_modes, 1);
+    assert!(summary.damping_matrix);
+    // The pseudo-mode spans the truncated x mode exactly: the x response is complete.
+    assert!(summary.truncation_error[0].rel_error < 1e-9, "{summary:?}");
+    let lines = export_lines(&summary);
+    assert!(lines[0].contains("+ 1 residual pseudo-modes"), "{lines:?}");
+    assert!(lines[1].contains("25.0000 Hz"), "{lines:?}");
+    // Without residual vectors the truncated x mode is missing from the response.
+    let plain = load(&PAIR_WITH_DAMPER.replace("residual_vectors = true", "")).unwrap();
+    let mp = export_structure(&plain, &[25.0]).unwrap();
+    assert_eq!(mp.n_residual, 0);
+    assert!(mp.truncation_error[0].rel_error > 1e-2);
+    // A negative damping is reported at its own line.
+    let bad = PAIR_WITH_DAMPER.replace("c = [30.0,", "c = [-30.0,");
+    let got = lines_of(&load(&bad).unwrap_err());
+    assert_eq!(got.len(), 1, "{got:?}");
+    assert_eq!(got[0].0, 8, "{got:?}");
+    assert!(got[0].1.contains("c entry 1 (tx) is negative"), "{got:?}");
+}
+
+fn lines_of(e: &StructureError) -> Vec<(usize, String)> {
+    lines(e)
 }
