@@ -190,6 +190,7 @@ fn problem(sys: &StateSpace, frf: &FrequencyResponse, objective: TuningObjective
         devices,
         sensor_weights: SensorWeights::diagonal(&[1.0; NZ]).expect("valid weights"),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(variables.len()),
         variables,
     })

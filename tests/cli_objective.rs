@@ -220,6 +220,53 @@ kind = "harmonic"
 }
 
 #[test]
+fn a_cost_on_an_untuned_parameter_is_charged_alike_by_tune_and_harmonic() {
+    // The cost sits on the beater mass (5 kg, not tuned): a constant of the search that both the
+    // tuning and the harmonic re-evaluation at the optimum must include once.
+    let dir = tempfile::tempdir().unwrap();
+    let extra = r#"
+[[objective.parameter_costs]]
+device = "msa"
+parameter = "beater_mass_kg"
+weight = 0.5
+reference = 4.0
+[[analyses]]
+name = "t"
+kind = "tune"
+device_set = "msa"
+tune = [{ device = "msa", parameter = "spring_stiffness_n_per_m", lower = 2.0e4, upper = 2.0e5 }]
+[[analyses]]
+name = "after"
+kind = "harmonic"
+"#;
+    let s = run(
+        &scenario(dir.path(), "untuned-cost", SENSORS, extra),
+        &dir.path().join("out"),
+    );
+    let t = &analysis(&s, "t")["tuning"];
+    let after = with_msa(analysis(&s, "after"));
+    let w = [
+        ("cockpit.az", 2.0, None),
+        ("cabin.az", 1.0, None),
+        ("seat.az", 1.0, Some(Iso2631Weighting::Wk)),
+    ];
+    let cost = 0.5 * (5.0f64 / 4.0).powi(2);
+    let j = j_from(after, "with_devices", &w) + cost;
+    let j0 = j_from(after, "nominal", &w);
+    for (what, v) in [("tune", t), ("harmonic", after)] {
+        let (vj, vj0) = (v["j"].as_f64().unwrap(), v["j0"].as_f64().unwrap());
+        assert!(
+            (vj - j).abs() <= 1e-8 * j,
+            "{what}: j {vj} vs recomputed {j}"
+        );
+        assert!((vj0 - j0).abs() <= 1e-9 * j0, "{what}: j0 {vj0} vs {j0}");
+        let pi = (j / j0 - 1.0) * 100.0;
+        let vpi = v["pi_percent"].as_f64().unwrap();
+        assert!((vpi - pi).abs() <= 1e-6, "{what}: PI {vpi} vs {pi}");
+    }
+}
+
+#[test]
 fn robust_tuning_over_the_rotor_speed_band_is_no_worse_than_the_point_optimum_at_its_worst() {
     let dir = tempfile::tempdir().unwrap();
     let extra = r#"

@@ -145,6 +145,7 @@ fn msa_tuning_finds_closed_form_antiresonance_with_known_strut_stiffness() {
         devices: vec![msa_device(start, m_b)],
         sensor_weights: SensorWeights::diagonal(&[1.0e12]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(1),
         variables: vec![TuningVariable {
             device: 0,
@@ -222,6 +223,7 @@ fn engine_matches_independent_loop_closure() {
         devices: vec![msa, occ],
         sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(0),
         variables: vec![],
     })
@@ -279,6 +281,7 @@ fn baseline_keeps_fixtures_and_removing_treatments_gives_pi_zero() {
         devices: vec![msa_device(2.0e4, 2.0), occupant()],
         sensor_weights: weights.clone(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(1),
         variables: vec![TuningVariable {
             device: 0,
@@ -315,6 +318,7 @@ fn baseline_keeps_fixtures_and_removing_treatments_gives_pi_zero() {
         devices: vec![occupant()],
         sensor_weights: weights,
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(0),
         variables: vec![],
     })
@@ -416,6 +420,7 @@ fn band_objective_finds_den_hartog_optimum() {
         // J = |X/X_st|² for a unit force.
         sensor_weights: SensorWeights::diagonal(&[k * k]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(2),
         // The naive tuning (f, ζ) = (1, 0.05) as the start, f ∈ [0.8, 1.1], ζ ∈ [0.02, 0.4].
         variables: tma_variables(
@@ -481,6 +486,7 @@ fn single_frequency_objective_gives_undamped_absorber() {
         devices: vec![tma(m_a, exact, 0.0)],
         sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(2),
         variables: tma_variables((0.5 * exact, 2.0 * exact, 0.8 * exact), (0.0, 200.0, 50.0)),
     })
@@ -530,6 +536,7 @@ fn robust_tuning_is_never_worse_on_the_worst_case() {
         devices: vec![tma(m_a, ka, 0.1 * cc)],
         sensor_weights: SensorWeights::diagonal(&[(m * omega_p * omega_p).powi(2)]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(2),
         variables: tma_variables((0.7 * ka, 1.4 * ka, ka), (0.0, 0.3 * cc, 0.1 * cc)),
     };
@@ -570,6 +577,7 @@ fn singular_device_during_search_is_counted_not_fatal() {
         devices: vec![tma(1.0, 3.0, 0.0)],
         sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(1),
         variables: vec![TuningVariable {
             device: 0,
@@ -612,6 +620,7 @@ fn invalid_setups_are_typed_errors() {
         devices: vec![tma(1.0, 3.0, 0.0)],
         sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
         sensor_filters: Vec::new(),
+        fixed_parameters: Vec::new(),
         parameter_weights: ParameterWeights::zero(variables.len()),
         variables,
     };
@@ -738,6 +747,7 @@ fn the_tuner_refuses_a_single_channel_loop_that_cancels() {
             }],
             sensor_weights: SensorWeights::diagonal(&[1.0]).unwrap(),
             sensor_filters: Vec::new(),
+            fixed_parameters: Vec::new(),
             parameter_weights: ParameterWeights::zero(0),
             variables: vec![],
         })

@@ -675,6 +675,43 @@ pub fn pi_percent(j: f64, j0: f64) -> f64 {
     (j - j0) / j0 * 100.0
 }
 
+/// J, J₀, PI and the two terms of J for one design and one set of load cases: the one place a
+/// performance index is formed from phasors.
+///
+/// J = Σ_c w_c y_cᴴ W y_c + gᴴ R g, J₀ = Σ_c w_c y_0cᴴ W y_0c, PI = (J/J₀ − 1)·100 %, with the
+/// nominal responses `nominal` and the responses with the devices `responses` each concatenated
+/// case after case (n = `w.len()` entries per case), `g` the design's parameters in the SI units
+/// R was built for. Equivalent to [`PerformanceIndex::new_flat`] followed by
+/// [`PerformanceIndex::evaluate_flat`]; a loop that evaluates many designs against the same
+/// nominal responses keeps the [`PerformanceIndex`] instead.
+///
+/// # Errors
+/// As [`PerformanceIndex::new`] and [`PerformanceIndex::evaluate_flat`]; a `g` whose length is
+/// not R's is [`ObjectiveError::LengthMismatch`].
+///
+/// # Example
+/// ```
+/// use faer::c64;
+/// use rotorvib_objective::{ParameterCost, ParameterWeights, SensorWeights, performance_index};
+/// let w = SensorWeights::diagonal(&[1.0]).unwrap();
+/// let r = ParameterWeights::diagonal(&[ParameterCost { name: "m".into(), weight: 0.5, reference: 10.0 }]).unwrap();
+/// let v = performance_index(&w, &r, &[1.0], &[c64::new(2.0, 0.0)], &[c64::new(1.0, 0.0)], &[10.0]).unwrap();
+/// // J = 1 + 0.5, J0 = 4.
+/// assert_eq!((v.sensor_part, v.parameter_part, v.j, v.j0), (1.0, 0.5, 1.5, 4.0));
+/// assert_eq!(v.pi_percent, -62.5);
+/// ```
+pub fn performance_index(
+    w: &SensorWeights,
+    r: &ParameterWeights,
+    case_weights: &[f64],
+    nominal: &[c64],
+    responses: &[c64],
+    g: &[f64],
+) -> Result<IndexValue, ObjectiveError> {
+    PerformanceIndex::new_flat(w.clone(), r.clone(), case_weights, nominal)?
+        .evaluate_flat(responses, g)
+}
+
 /// The performance index of the paper (eq. 6–7) over one or several load cases.
 ///
 /// J = Σ_c w_c y_cᴴ W y_c + gᴴ R g, J₀ = Σ_c w_c y_0cᴴ W y_0c (nominal plant, no parameter cost),

@@ -47,7 +47,8 @@ pub mod vibration_index;
 pub use band::{BandStatistic, band_value};
 pub use error::ObjectiveError;
 pub use index::{
-    IndexValue, ParameterCost, ParameterWeights, PerformanceIndex, SensorWeights, pi_percent,
+    IndexValue, ParameterCost, ParameterWeights, PerformanceIndex, SensorWeights,
+    performance_index, pi_percent,
 };
 pub use iso2631::{
     AxisWeighting, ComfortReaction, FrequencyWeighting, Harmonic, Iso2631Weighting, TotalValue,

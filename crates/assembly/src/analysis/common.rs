@@ -8,7 +8,9 @@ use crate::run::*;
 use crate::schema::AnalysisSpec;
 use faer::c64;
 use rotorvib_devices::{Device, PeriodicDevice};
-use rotorvib_objective::SensorWeights;
+use rotorvib_objective::{
+    IndexValue, ObjectiveError, ParameterCost, ParameterWeights, SensorWeights, performance_index,
+};
 
 pub(crate) fn load_vector(lc: &LoadCase, m: usize) -> Vec<c64> {
     let mut w = vec![c64::new(0.0, 0.0); m];
@@ -33,9 +35,9 @@ impl Built {
             periodic: Vec::new(),
         };
         for d in &model.devices {
-            let err = |e: crate::devices::RecipeError| RunError::Objective {
-                analysis: format!("device '{}'", d.recipe.name),
-                reason: e.to_string(),
+            let err = |source: crate::devices::RecipeError| RunError::Build {
+                device: d.recipe.name.clone(),
+                source: Box::new(source),
             };
             if d.periodic {
                 out.devices.push(None);
@@ -152,30 +154,68 @@ pub(crate) fn sensor_weights_at(
                     .map_or(1.0, |w| w.filter().magnitude(omega_rad_s).powi(2))
         })
         .collect();
-    SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
-        analysis: a.name.clone(),
-        reason: e.to_string(),
-    })
+    SensorWeights::diagonal(&weights).map_err(|source| objective_err(a, source))
 }
 
-/// The parameter cost gᵀRg of the treatments `members` (diagonal R of `[objective]`), skipping
-/// the entries `skip` says are charged elsewhere (the tuned variables).
-pub(crate) fn parameter_cost(
+pub(crate) fn objective_err(a: &Analysis, source: ObjectiveError) -> RunError {
+    RunError::Objective {
+        analysis: a.name.clone(),
+        source: Box::new(source),
+    }
+}
+
+/// The parameter term of J for the treatments `members`: the `[objective]` parameter costs that
+/// make a diagonal R (R_ii = weight/reference²) and g, the values of those parameters (SI) that
+/// `device` reports, in the same order. Costs whose `skip` is true are left out (the tuned
+/// variables, which the tuning problem puts first in its own g).
+pub(crate) fn parameter_term(
     model: &Model,
     members: &[usize],
     device: impl Fn(usize) -> Option<Vec<rotorvib_devices::Parameter>>,
     skip: impl Fn(usize, &str) -> bool,
-) -> f64 {
-    model
-        .parameter_costs
-        .iter()
-        .filter(|c| members.contains(&c.device) && !skip(c.device, &c.parameter))
-        .filter_map(|c| {
-            let params = device(c.device)?;
-            let v = params.iter().find(|p| p.name == c.parameter)?.value;
-            Some(c.weight * (v / c.reference).powi(2))
-        })
-        .sum()
+) -> (Vec<ParameterCost>, Vec<f64>) {
+    let mut costs = Vec::new();
+    let mut g = Vec::new();
+    for c in &model.parameter_costs {
+        if !members.contains(&c.device) || skip(c.device, &c.parameter) {
+            continue;
+        }
+        let Some(params) = device(c.device) else {
+            continue;
+        };
+        let Some(p) = params.iter().find(|p| p.name == c.parameter) else {
+            continue;
+        };
+        costs.push(ParameterCost {
+            name: format!("{}.{}", model.devices[c.device].recipe.name, c.parameter),
+            weight: c.weight,
+            reference: c.reference,
+        });
+        g.push(p.value);
+    }
+    (costs, g)
+}
+
+/// J, J₀ and PI of one configuration at one load case (rotorvib-objective's
+/// [`performance_index`]): `z0` the sensors' nominal phasors, `z` those with the configuration's
+/// devices, W the sensor weights at the load frequency and the configuration's parameter term.
+pub(crate) fn index_of(
+    model: &Model,
+    a: &Analysis,
+    built: &Built,
+    treatments: &[usize],
+    w: &SensorWeights,
+    z0: &[c64],
+    z: &[c64],
+) -> Result<IndexValue, RunError> {
+    let (costs, g) = parameter_term(
+        model,
+        treatments,
+        |i| Some(built.parameters(i)),
+        |_, _| false,
+    );
+    let r = ParameterWeights::diagonal(&costs).map_err(|source| objective_err(a, source))?;
+    performance_index(w, &r, &[1.0], z0, z, &g).map_err(|source| objective_err(a, source))
 }
 
 pub(crate) fn truncate(s: &str, n: usize) -> String {

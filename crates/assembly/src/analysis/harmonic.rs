@@ -7,8 +7,6 @@ use crate::model::{Analysis, AnalysisKind, Model};
 use crate::run::*;
 use faer::c64;
 use rotorvib_io::{CsvCell, CsvTable};
-use rotorvib_objective::ParameterWeights;
-use rotorvib_objective::PerformanceIndex;
 use rotorvib_ss::{FrequencyResponse, Quantity, stability};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -138,11 +136,6 @@ pub(crate) fn harmonic(
             .response(model, &built.refs(&base.members), &w, lc.omega_rad_s)
             .map_err(|e| loop_err(a, e))?;
         let w_sensors = sensor_weights_at(model, lc.omega_rad_s, a)?;
-        let index = PerformanceIndex::new_flat(w_sensors, ParameterWeights::zero(0), &[1.0], &z0)
-            .map_err(|e| RunError::Objective {
-            analysis: a.name.clone(),
-            reason: e.to_string(),
-        })?;
         let freq_hz = lc.omega_rad_s / (2.0 * PI);
         let mut cases: Vec<(&Config, Vec<c64>, &Verdict, Option<HarmonicBalance>)> = Vec::new();
         if sets.is_empty() {
@@ -161,20 +154,7 @@ pub(crate) fn harmonic(
             }
         }
         for (c, z, verdict, balance) in cases {
-            let mut value = index
-                .evaluate_flat(&z, &[])
-                .map_err(|e| RunError::Objective {
-                    analysis: a.name.clone(),
-                    reason: e.to_string(),
-                })?;
-            let cost = parameter_cost(
-                model,
-                &c.treatments,
-                |i| Some(built.parameters(i)),
-                |_, _| false,
-            );
-            value.j += cost;
-            value.pi_percent = rotorvib_objective::pi_percent(value.j, value.j0);
+            let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z)?;
             let sensors: Vec<SensorRecord> = sensor_rows
                 .iter()
                 .zip(z0.iter().zip(&z))
@@ -331,12 +311,10 @@ pub(crate) fn periodic_response(
         },
     };
     let r = harmonic_response(dev, &plant, omega_rad_s, &[c64::new(1.0, 0.0)], &config).map_err(
-        |e| RunError::Objective {
+        |source| RunError::HarmonicClosure {
             analysis: a.name.clone(),
-            reason: format!(
-                "harmonic closure of device '{}': {e}",
-                model.devices[pdi].recipe.name
-            ),
+            device: model.devices[pdi].recipe.name.clone(),
+            source: Box::new(source),
         },
     )?;
     let balance = HarmonicBalance {
@@ -419,12 +397,11 @@ pub(crate) fn periodic_stability(
             max_step_norm: 0.25,
         },
     )
-    .map_err(|e| RunError::Objective {
+    .map_err(|source| RunError::Device {
         analysis: a.name.clone(),
-        reason: format!(
-            "Floquet check of device '{}': {e}",
-            model.devices[pdi].recipe.name
-        ),
+        device: model.devices[pdi].recipe.name.clone(),
+        what: "Floquet check",
+        source: Box::new(source),
     })?;
     let t = f.period_s;
     let mut max_mu = 0.0f64;

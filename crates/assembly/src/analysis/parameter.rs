@@ -49,9 +49,9 @@ pub(crate) fn parameter_study(
 ) -> Result<(Vec<ParameterRecord>, CsvTable), RunError> {
     use rotorvib_ss::LoopBlocks;
     let family = model.family.as_ref().expect("validated: a family plant");
-    let ferr = |e: String| RunError::Objective {
+    let ferr = |source: crate::family::FamilyError| RunError::Family {
         analysis: a.name.clone(),
-        reason: e,
+        source: Box::new(source),
     };
     let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
     let nz = sensor_rows.len();
@@ -81,11 +81,11 @@ pub(crate) fn parameter_study(
         for &v in values {
             let g = family
                 .frequency_response(v, &[om], &model.family_eval)
-                .map_err(|e| ferr(e.to_string()))?;
+                .map_err(ferr)?;
             let warnings: Vec<String> = g.warnings.iter().map(|w| w.to_string()).collect();
             let g = &g.value[0];
-            let index = sensor_weights_at(model, om, a)?;
-            let mut j0 = f64::NAN;
+            let w_sensors = sensor_weights_at(model, om, a)?;
+            let mut z0 = Vec::new();
             for (ci, (c, layout)) in all.iter().zip(&layouts).enumerate() {
                 let rows: Vec<usize> = sensor_rows
                     .iter()
@@ -104,20 +104,11 @@ pub(crate) fn parameter_study(
                     om,
                 )
                 .map_err(|e| loop_err(a, e))?;
-                let jz = index
-                    .quadratic_form(&z[0])
-                    .map_err(|e| ferr(e.to_string()))?;
                 if ci == 0 {
-                    j0 = jz;
+                    z0 = z[0].clone();
                 }
-                let cost = parameter_cost(
-                    model,
-                    &c.treatments,
-                    |i| Some(built.parameters(i)),
-                    |_, _| false,
-                );
-                let j = jz + cost;
-                let pi = rotorvib_objective::pi_percent(j, j0);
+                let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z[0])?;
+                let (j, j0, pi) = (value.j, value.j0, value.pi_percent);
                 if pi > worst_pi[ci].0 {
                     worst_pi[ci] = (pi, v);
                 }

@@ -4,10 +4,8 @@ use super::*;
 use crate::loops::ClosedLoop;
 use crate::model::{Analysis, AnalysisKind, Model};
 use crate::run::*;
-use faer::c64;
 use rotorvib_io::{CsvCell, CsvTable};
-use rotorvib_objective::ParameterWeights;
-use rotorvib_objective::PerformanceIndex;
+use rotorvib_objective::IndexValue;
 use rotorvib_ss::FrequencyResponse;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -74,40 +72,26 @@ pub(crate) fn rpm(
                 omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
             let om = per_rev * omega_rotor;
             // Devices that turn with the rotor follow its speed.
-            for d in built.devices.iter_mut().flatten() {
+            for (i, d) in built.devices.iter_mut().enumerate() {
+                let Some(d) = d else { continue };
                 if d.parameters()
                     .iter()
                     .any(|p| p.name == crate::tuning::ROTOR_SPEED_PARAMETER)
                 {
                     d.set_parameter(crate::tuning::ROTOR_SPEED_PARAMETER, omega_rotor)
-                        .map_err(|e| RunError::Objective {
+                        .map_err(|source| RunError::Device {
                             analysis: a.name.clone(),
-                            reason: e.to_string(),
+                            device: model.devices[i].recipe.name.clone(),
+                            what: "rotor speed",
+                            source: Box::new(source),
                         })?;
                 }
             }
             let (z0, _) = base_loop
                 .response(model, &built.refs(&base.members), &w, om)
                 .map_err(|e| loop_err(a, e))?;
-            let index = PerformanceIndex::new_flat(
-                sensor_weights_at(model, om, a)?,
-                ParameterWeights::zero(0),
-                &[1.0],
-                &z0,
-            )
-            .map_err(|e| RunError::Objective {
-                analysis: a.name.clone(),
-                reason: e.to_string(),
-            })?;
-            let mut push = |label: String, z: &[c64], cost: f64| -> Result<(), RunError> {
-                let mut v = index
-                    .evaluate_flat(z, &[])
-                    .map_err(|e| RunError::Objective {
-                        analysis: a.name.clone(),
-                        reason: e.to_string(),
-                    })?;
-                v.j += cost;
-                v.pi_percent = rotorvib_objective::pi_percent(v.j, v.j0);
+            let w_sensors = sensor_weights_at(model, om, a)?;
+            let mut push = |label: String, v: IndexValue| {
                 let rpm = omega_rotor * 60.0 / (2.0 * PI);
                 table.rows.push(vec![
                     CsvCell::Text(lc.name.clone()),
@@ -127,20 +111,17 @@ pub(crate) fn rpm(
                     j0: v.j0,
                     pi_percent: v.pi_percent,
                 });
-                Ok(())
             };
-            push("nominal".into(), &z0, 0.0)?;
+            push(
+                "nominal".into(),
+                index_of(model, a, built, &[], &w_sensors, &z0, &z0)?,
+            );
             for (c, l) in sets.iter().zip(&set_loops) {
                 let (z, _) = l
                     .response(model, &built.refs(&c.members), &w, om)
                     .map_err(|e| loop_err(a, e))?;
-                let cost = parameter_cost(
-                    model,
-                    &c.treatments,
-                    |i| Some(built.parameters(i)),
-                    |_, _| false,
-                );
-                push(c.label.join("+"), &z, cost)?;
+                let v = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z)?;
+                push(c.label.join("+"), v);
             }
         }
     }

@@ -157,10 +157,12 @@ pub(crate) fn sweep(
                             continue;
                         }
                         let yd = l.terminal_displacements(di, &y);
-                        let x = built.lti(di).internal_motion(om, &yd).map_err(|e| {
-                            RunError::Objective {
+                        let x = built.lti(di).internal_motion(om, &yd).map_err(|source| {
+                            RunError::Device {
                                 analysis: a.name.clone(),
-                                reason: format!("device '{}': {e}", model.devices[di].recipe.name),
+                                device: model.devices[di].recipe.name.clone(),
+                                what: "internal motion",
+                                source: Box::new(source),
                             }
                         })?;
                         acc.extend(x.into_iter().map(|v| v * (-om * om)));
@@ -169,13 +171,10 @@ pub(crate) fn sweep(
                     if let Some(pos) = normalize_by {
                         let r = z[pos];
                         if r.norm() == 0.0 {
-                            return Err(RunError::Objective {
+                            return Err(RunError::ZeroReference {
                                 analysis: a.name.clone(),
-                                reason: format!(
-                                    "normalize_by channel '{}' is exactly zero at {} rad/s",
-                                    plant.outputs()[outputs[pos]].name,
-                                    om
-                                ),
+                                channel: plant.outputs()[outputs[pos]].name.clone(),
+                                omega_rad_s: om,
                             });
                         }
                         let ratios: Vec<c64> = acc.iter().map(|v| v / r).collect();

@@ -87,9 +87,9 @@ pub(crate) fn tune(
     use rotorvib_objective::optimize::{
         GridSpacing, MultiStartConfig, NelderMeadConfig, ScalarConfig,
     };
-    let terr = |e: crate::tuning::TuningError| RunError::Objective {
+    let terr = |source: crate::tuning::TuningError| RunError::Tuning {
         analysis: a.name.clone(),
-        reason: e.to_string(),
+        source: Box::new(source),
     };
     let set = &model.device_sets[t.set];
     let mut members = model.fixtures();
@@ -161,9 +161,9 @@ pub(crate) fn tune(
             for &v in values {
                 let g = family
                     .frequency_response(v, &[omega0], &model.family_eval)
-                    .map_err(|e| RunError::Objective {
+                    .map_err(|source| RunError::Family {
                         analysis: a.name.clone(),
-                        reason: e.to_string(),
+                        source: Box::new(source),
                     })?;
                 for w in &g.warnings {
                     lines.push(format!(
@@ -191,9 +191,9 @@ pub(crate) fn tune(
             device: model.devices[*di]
                 .recipe
                 .build(model.rotor.omega_rad_s)
-                .map_err(|e| RunError::Objective {
-                    analysis: a.name.clone(),
-                    reason: e.to_string(),
+                .map_err(|source| RunError::Build {
+                    device: model.devices[*di].recipe.name.clone(),
+                    source: Box::new(source),
                 })?,
             terminal_rows: ty.clone(),
             force_columns: tu.clone(),
@@ -230,18 +230,16 @@ pub(crate) fn tune(
         })
         .collect();
     let weights: Vec<f64> = model.sensors.iter().map(|s| s.weight).collect();
-    let oerr = |e: rotorvib_objective::ObjectiveError| RunError::Objective {
-        analysis: a.name.clone(),
-        reason: e.to_string(),
-    };
-    // R over the tuned variables; costs on untuned parameters of the set are a constant of J.
+    let oerr = |source| objective_err(a, source);
+    // R over g = [tuned variables, costed parameters of the set that are not tuned]; the latter
+    // are constant over the search.
     let tuned_cost = |di: usize, p: &str| {
         model
             .parameter_costs
             .iter()
             .find(|c| c.device == di && c.parameter == p)
     };
-    let costs: Vec<rotorvib_objective::ParameterCost> = t
+    let mut costs: Vec<rotorvib_objective::ParameterCost> = t
         .variables
         .iter()
         .map(|(di, p, ..)| {
@@ -254,6 +252,16 @@ pub(crate) fn tune(
         })
         .collect();
     let is_tuned = |di: usize, p: &str| t.variables.iter().any(|(d, q, ..)| *d == di && q == p);
+    let (fixed_costs, fixed_parameters) = parameter_term(
+        model,
+        &set.members,
+        |i| {
+            let k = layout.terminals.iter().position(|(d, _, _)| *d == i)?;
+            Some(devices[k].device.parameters())
+        },
+        is_tuned,
+    );
+    costs.extend(fixed_costs);
     let sensor_filters = if model.sensors.iter().any(|s| s.iso_weighting.is_some()) {
         model
             .sensors
@@ -272,6 +280,7 @@ pub(crate) fn tune(
         sensor_filters,
         parameter_weights: ParameterWeights::diagonal(&costs).map_err(oerr)?,
         variables,
+        fixed_parameters,
     };
     let mut problem = TuningProblem::new(setup).map_err(terr)?;
     let config = TuningConfig {
@@ -287,19 +296,7 @@ pub(crate) fn tune(
             max_evaluations: 2000,
         },
     };
-    let mut report = problem.tune(&config).map_err(terr)?;
-    let constant = parameter_cost(
-        model,
-        &set.members,
-        |i| {
-            let k = layout.terminals.iter().position(|(d, _, _)| *d == i)?;
-            Some(problem.devices()[k].device.parameters())
-        },
-        is_tuned,
-    );
-    report.j += constant;
-    report.j_start += constant;
-    report.pi_percent = rotorvib_objective::pi_percent(report.j, report.j0);
+    let report = problem.tune(&config).map_err(terr)?;
     let parameters: Vec<TunedValue> = report
         .parameters
         .iter()

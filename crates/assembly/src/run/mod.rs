@@ -18,7 +18,8 @@ pub use crate::analysis::sweep::{SweepCurve, SweepData, SweepPeak, SweepSummary}
 pub use crate::analysis::tune::{TunedValue, TuningSummary};
 use crate::analysis::*;
 
-/// A run that could not complete.
+/// A run that could not complete. Causes are boxed to keep the error small; each stays the
+/// [`std::error::Error::source`] of its variant.
 #[derive(Debug, Error)]
 pub enum RunError {
     /// A modes analysis failed (its message names the analysis).
@@ -40,13 +41,73 @@ pub enum RunError {
         /// The cause.
         source: LoopError,
     },
-    /// The performance index could not be formed.
-    #[error("analysis '{analysis}': {reason}")]
+    /// The performance index could not be formed (an invalid weight, a zero J₀).
+    #[error("analysis '{analysis}': {source}")]
     Objective {
         /// The analysis.
         analysis: String,
-        /// Why.
-        reason: String,
+        /// The cause.
+        source: Box<rotorvib_objective::ObjectiveError>,
+    },
+    /// A tuning study failed.
+    #[error("analysis '{analysis}': {source}")]
+    Tuning {
+        /// The analysis.
+        analysis: String,
+        /// The cause.
+        source: Box<crate::tuning::TuningError>,
+    },
+    /// A device of the scenario could not be built.
+    #[error("device '{device}': {source}")]
+    Build {
+        /// The device.
+        device: String,
+        /// The cause.
+        source: Box<crate::devices::RecipeError>,
+    },
+    /// A device refused a value or failed to respond during an analysis (its internal motion,
+    /// its harmonic closure, its Floquet check, a rotor speed it cannot follow).
+    #[error("analysis '{analysis}': {what} of device '{device}': {source}")]
+    Device {
+        /// The analysis.
+        analysis: String,
+        /// The device.
+        device: String,
+        /// What was asked of it.
+        what: &'static str,
+        /// The cause.
+        source: Box<rotorvib_devices::DeviceError>,
+    },
+    /// The harmonic closure of a periodic device failed.
+    #[error("analysis '{analysis}': harmonic closure of device '{device}': {source}")]
+    HarmonicClosure {
+        /// The analysis.
+        analysis: String,
+        /// The device.
+        device: String,
+        /// The cause.
+        source: Box<rotorvib_devices::HarmonicError<LoopError>>,
+    },
+    /// The plant family could not be evaluated at a parameter value.
+    #[error("analysis '{analysis}': {source}")]
+    Family {
+        /// The analysis.
+        analysis: String,
+        /// The cause.
+        source: Box<crate::family::FamilyError>,
+    },
+    /// A sweep's `normalize_by` channel is exactly zero at a frequency, so the ratios to it do
+    /// not exist.
+    #[error(
+        "analysis '{analysis}': normalize_by channel '{channel}' is exactly zero at {omega_rad_s} rad/s"
+    )]
+    ZeroReference {
+        /// The analysis.
+        analysis: String,
+        /// The reference channel.
+        channel: String,
+        /// The frequency, rad/s.
+        omega_rad_s: f64,
     },
 }
 

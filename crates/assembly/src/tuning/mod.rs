@@ -598,10 +598,14 @@ pub struct TuningSetup {
     /// Per-sensor frequency weightings hᵢ (ISO 2631-1): each sample's W is `Hᴴ W H` at its own
     /// ω ([`SensorWeights::iso_weighted`]); empty for none.
     pub sensor_filters: Vec<Option<FrequencyWeighting>>,
-    /// R over the tuning variables (in their SI units), `ParameterWeights::zero(n)` for none.
+    /// R over g = [tuning variables, then `fixed_parameters`] (in their SI units),
+    /// `ParameterWeights::zero(n)` for none.
     pub parameter_weights: ParameterWeights,
     /// The tuning variables (may be empty for evaluation only).
     pub variables: Vec<TuningVariable>,
+    /// Values (SI) of parameters that R charges but the search does not move (a cost on an
+    /// untuned parameter of the set): the tail of g, constant over the search.
+    pub fixed_parameters: Vec<f64>,
 }
 
 /// One evaluation of the objective.

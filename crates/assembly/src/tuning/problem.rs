@@ -53,7 +53,8 @@ pub(crate) struct Scratch {
     /// z of every case after the last closure, nz × cases.
     z: Vec<c64>,
     sample_j: Vec<f64>,
-    x: Vec<f64>,
+    /// g = [the variables' current values, the fixed parameters]: R's argument.
+    g: Vec<f64>,
 }
 
 /// A tuning problem: cached plant blocks, load cases, devices, weights and variables.
@@ -85,6 +86,7 @@ pub(crate) struct Scratch {
 ///     parameter_weights: ParameterWeights::zero(1),
 ///     variables: vec![TuningVariable { device: 0, parameter: "stiffness_n_per_m".into(), lower: 0.1, upper: 1.0,
 ///                                      start: None, scale: VariableScale::Logarithmic }],
+///     fixed_parameters: Vec::new(),
 /// }).unwrap();
 /// let cfg = TuningConfig {
 ///     multi_start: MultiStartConfig { starts: 1, seed: 1, local: NelderMeadConfig::default() },
@@ -129,6 +131,7 @@ impl TuningProblem {
             sensor_filters,
             parameter_weights,
             variables,
+            fixed_parameters,
         } = setup;
         let points = objective.samples()?;
         let b0 = &plant.blocks[0];
@@ -162,11 +165,12 @@ impl TuningProblem {
                 sensor_filters.len()
             )));
         }
-        if parameter_weights.len() != variables.len() {
+        if parameter_weights.len() != variables.len() + fixed_parameters.len() {
             return Err(TuningError::Shape(format!(
-                "parameter weights cover {} parameters, {} tuning variables are given",
+                "parameter weights cover {} parameters, {} tuning variables and {} fixed parameters are given",
                 parameter_weights.len(),
-                variables.len()
+                variables.len(),
+                fixed_parameters.len()
             )));
         }
         for (d, dev) in devices.iter().enumerate() {
@@ -258,7 +262,11 @@ impl TuningProblem {
                 .unwrap_or_default(),
             z: vec![c64::new(0.0, 0.0); nz * n_cases],
             sample_j: vec![0.0; points.len()],
-            x: resolved.iter().map(|v| v.start).collect(),
+            g: resolved
+                .iter()
+                .map(|v| v.start)
+                .chain(fixed_parameters.iter().copied())
+                .collect(),
         };
         let mut problem = TuningProblem {
             abscissae: points.iter().map(|p| p.abscissa).collect(),
@@ -364,7 +372,7 @@ impl TuningProblem {
                 });
             }
         }
-        self.scratch.x.copy_from_slice(x);
+        self.scratch.g[..x.len()].copy_from_slice(x);
         self.evaluate_current()
     }
 
@@ -374,7 +382,7 @@ impl TuningProblem {
     /// # Errors
     /// As [`TuningProblem::evaluate`].
     pub fn evaluate_without_treatments(&mut self) -> Result<Evaluation, TuningError> {
-        let zeros = vec![0.0; self.variables.len()];
+        let zeros = vec![0.0; self.scratch.g.len()];
         for k in 0..self.samples.len() {
             let r = self.close_sample(k, false);
             if let Err(e) = r {
@@ -413,7 +421,7 @@ impl TuningProblem {
 
     fn evaluate_current(&mut self) -> Result<Evaluation, TuningError> {
         for i in 0..self.variables.len() {
-            let (d, xi) = (self.variables[i].device, self.scratch.x[i]);
+            let (d, xi) = (self.variables[i].device, self.scratch.g[i]);
             let name = std::mem::take(&mut self.variables[i].parameter);
             let r = set_param(&mut self.devices, d, &name, xi);
             self.variables[i].parameter = name;
@@ -426,7 +434,7 @@ impl TuningProblem {
                 break;
             }
             let index = self.samples[k].index.as_ref().expect("built in new");
-            self.scratch.sample_j[k] = index.evaluate_flat(&self.scratch.z, &self.scratch.x)?.j;
+            self.scratch.sample_j[k] = index.evaluate_flat(&self.scratch.z, &self.scratch.g)?.j;
         }
         self.restore_rotor_speed();
         result?;
@@ -511,7 +519,7 @@ impl TuningProblem {
         let mut last_failure: Option<String> = None;
         let mut objective = |s: &[f64], this: &mut TuningProblem| -> f64 {
             for i in 0..n {
-                this.scratch.x[i] = vars[i].to_physical(s[i]);
+                this.scratch.g[i] = vars[i].to_physical(s[i]);
             }
             match this.evaluate_current() {
                 Ok(e) => e.j,
