@@ -99,8 +99,36 @@ pub fn check(args: &CheckArgs) -> Result<()> {
 /// `rotorvib list`.
 pub fn list() -> Result<()> {
     let mut s = String::from("device presets:\n");
-    for (k, what) in rotorvib_assembly::devices::PRESETS {
-        let _ = writeln!(s, "  {k:<16} {what}");
+    for p in rotorvib_assembly::devices::presets() {
+        let params: Vec<String> = p
+            .parameters
+            .iter()
+            .map(|q| {
+                let given = match q.presence {
+                    rotorvib_assembly::devices::Presence::Required => "required".to_string(),
+                    rotorvib_assembly::devices::Presence::Default(v) => format!("default {v}"),
+                    rotorvib_assembly::devices::Presence::EitherOr(other) => format!("or {other}"),
+                };
+                format!("{} [{}, {given}]", q.name, q.unit)
+            })
+            .collect();
+        let terminals = if p.terminals.is_empty() {
+            "given by the scenario".to_string()
+        } else {
+            p.terminals.join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "  {:<16} {} ({}); terminals [{terminals}]; {}",
+            p.name,
+            p.summary,
+            p.role.name(),
+            if params.is_empty() {
+                "no parameters".to_string()
+            } else {
+                params.join(", ")
+            }
+        );
     }
     s.push_str("\nanalyses:\n");
     for k in ANALYSIS_KINDS {

@@ -1,10 +1,10 @@
 //! Validation of `[[devices]]` and `[[device_sets]]`: presets, terminals, networks, roles.
 
 use super::*;
-use crate::devices::{DeviceRecipe, PRESETS};
+use crate::devices::{DeviceRecipe, preset as find_preset};
 use crate::diag::Diagnostics;
 use crate::schema::{DeviceSpec, ScenarioSpec};
-use rotorvib_devices::{Element, Role, SpringProps, TerminalAxis};
+use rotorvib_devices::{BuiltPreset, Element, NetworkSpec, Role, SpringProps, TerminalAxis};
 use rotorvib_human::CushionConfig;
 use std::collections::HashSet;
 use toml::Spanned;
@@ -43,7 +43,7 @@ pub(crate) fn network_of(
     dv: &DeviceSpec,
     labels: &[String],
     d: &mut Diagnostics,
-) -> Option<(Vec<String>, Vec<String>, Vec<Element>)> {
+) -> Option<NetworkSpec> {
     let name = dv.name.get_ref();
     let internal: Vec<String> = dv
         .internal
@@ -140,7 +140,11 @@ pub(crate) fn network_of(
             other => d.at(&e.kind.span(), format!("device '{name}', element '{en}': unknown kind '{other}' (mass, spring, damper, lever)")),
         }
     }
-    Some((labels.to_vec(), internal, out))
+    Some(NetworkSpec {
+        terminals: labels.to_vec(),
+        internal,
+        elements: out,
+    })
 }
 
 pub(crate) fn validate_devices(
@@ -159,14 +163,8 @@ pub(crate) fn validate_devices(
             d.at(&dv.name.span(), format!("device '{name}' is defined twice"));
         }
         let preset = dv.preset.get_ref().clone();
-        if !PRESETS.iter().any(|p| p.0 == preset) {
-            d.at(
-                &dv.preset.span(),
-                format!(
-                    "device '{name}': unknown preset '{preset}' (one of {})",
-                    PRESETS.map(|p| p.0).join(", ")
-                ),
-            );
+        if let Err(e) = find_preset(&preset) {
+            d.at(&dv.preset.span(), format!("device '{name}': {e}"));
             continue;
         }
         let axis = parse_axis(dv.axis.as_ref().map_or(
@@ -186,12 +184,6 @@ pub(crate) fn validate_devices(
                 top_mass_kg: c.top_mass_kg.as_ref().map_or(0.5, |m| *m.get_ref()),
             }
         });
-        if cushion.is_some() && !matches!(preset.as_str(), "wan-schimmels" | "boileau-rakheja") {
-            d.at(
-                &dv.name.span(),
-                format!("device '{name}': a cushion belongs to an occupant preset"),
-            );
-        }
         let mut ties = Vec::new();
         let mut labels = Vec::new();
         for (k, t) in dv.terminals.iter().enumerate() {
@@ -234,7 +226,11 @@ pub(crate) fn validate_devices(
             }
         }
         let network = if preset == "network" {
-            network_of(dv, &labels, d)
+            match network_of(dv, &labels, d) {
+                Some(n) => Some(n),
+                // Its shape is reported; building it would only repeat that.
+                None => continue,
+            }
         } else {
             None
         };
@@ -248,15 +244,14 @@ pub(crate) fn validate_devices(
             ties,
         };
         let omega = rotor.map_or(1.0, |r| r.omega_rad_s);
-        let info = if recipe.is_periodic() {
-            recipe
-                .build_periodic(omega)
-                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
-        } else {
-            recipe
-                .build(omega)
-                .map(|dev| (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg()))
-        };
+        let info = recipe.build_any(omega).map(|built| match built {
+            BuiltPreset::Frequency(dev) => {
+                (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg())
+            }
+            BuiltPreset::Periodic(dev) => {
+                (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg())
+            }
+        });
         match info {
             Ok((terminals, role, added_mass_kg)) => {
                 let n = terminals.len();
