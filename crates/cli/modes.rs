@@ -55,8 +55,8 @@ pub fn run(args: &ModesArgs) -> Result<()> {
     };
     let text = std::fs::read_to_string(&args.structure)
         .with_context(|| format!("cannot read {}", args.structure.display()))?;
-    let model = load_structure(&args.structure, &text).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let rows = mode_table(&model, &counts).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let model = load_structure(&args.structure, &text)?;
+    let rows = mode_table(&model, &counts)?;
     let mut table = CsvTable::new(["model", "index", "freq_hz", "description"]);
     for r in &rows {
         table.rows.push(vec![

@@ -440,7 +440,7 @@ impl HarmonicResponse {
 
 /// Errors of the harmonic closure; `E` is the plant evaluator's error type.
 #[derive(Debug, thiserror::Error)]
-pub enum HarmonicError<E: std::fmt::Display + std::fmt::Debug> {
+pub enum HarmonicError<E: std::error::Error + 'static> {
     /// A device or input problem.
     #[error(transparent)]
     Device(#[from] DeviceError),
@@ -450,6 +450,7 @@ pub enum HarmonicError<E: std::fmt::Display + std::fmt::Debug> {
         /// The (non-negative) frequency asked for.
         omega_rad_s: f64,
         /// The evaluator's error.
+        #[source]
         error: E,
     },
     /// The plant's blocks do not fit the device and the load.
@@ -527,7 +528,7 @@ pub fn harmonic_response<D, F, E>(
 where
     D: PeriodicDevice + ?Sized,
     F: Fn(f64) -> Result<PlantBlocks, E>,
-    E: std::fmt::Display + std::fmt::Debug,
+    E: std::error::Error + 'static,
 {
     if !(omega_rad_s.is_finite() && omega_rad_s > 0.0) {
         return Err(DeviceError::BadFrequency {
@@ -753,7 +754,7 @@ where
     unreachable!("the loop returns at max_harmonics")
 }
 
-fn check_blocks<E: std::fmt::Display + std::fmt::Debug>(
+fn check_blocks<E: std::error::Error + 'static>(
     b: &PlantBlocks,
     nt: usize,
     nw: usize,
