@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use faer::Mat;
 use faer::sparse::SparseColMat;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rotorvib_assembly::structure::{read_dof_map_source, split_matrix_source};
+use rotorvib_assembly::structure::read_dof_map_source;
 use rotorvib_cms::{
     CbConfig, CbResult, CbStage, Coord, DENSE_CB_MAX_DOFS, Dof, MassProperties, ModeSelection,
     Node, SparseCbStats, SparseComponent, craig_bampton_auto, parse_boundary,
@@ -37,11 +37,11 @@ pub enum ReportFormat {
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("selection").required(true).multiple(false).args(["modes", "cutoff_hz"])))]
 pub struct CbArgs {
-    /// Stiffness matrix: file.mtx (Matrix Market) or file.op4:NAME (NASTRAN OP4).
-    #[arg(long = "k", value_name = "K")]
+    /// Stiffness matrix.
+    #[arg(long = "k", value_name = "K", help = format!("Stiffness matrix: {}", rotorvib_io::matrix_source_help()))]
     k: String,
-    /// Mass matrix: file.mtx or file.op4:NAME.
-    #[arg(long = "m", value_name = "M")]
+    /// Mass matrix.
+    #[arg(long = "m", value_name = "M", help = format!("Mass matrix: {}", rotorvib_io::matrix_source_help()))]
     m: String,
     /// DOF map CSV: one `grid,component` row per matrix row (component 1-6).
     #[arg(long, value_name = "MAP.csv")]
@@ -352,17 +352,10 @@ fn check_text(cb: &CbResult, stats: Option<&SparseCbStats>, args: &CbArgs) -> St
     s
 }
 
-/// Reads a real matrix `file.mtx` or `file.op4:NAME` as a sparse matrix.
+/// Reads a real matrix reference (rotorvib-io's `MatrixSource`: `file.mtx`, `file.op4:NAME`,
+/// `file.mat:NAME`) as a sparse matrix.
 fn read_sparse_source(spec: &str) -> Result<SparseColMat<usize, f64>> {
-    let (p, name) = split_matrix_source(spec);
-    let lower = p.to_ascii_lowercase();
-    if name.is_none() && lower.ends_with(".op4") {
-        bail!("{p}: an OP4 file holds several matrices: write `{p}:NAME`");
-    }
-    if name.is_none() && !(lower.ends_with(".mtx") || lower.ends_with(".mm")) {
-        bail!("{p}: unknown matrix format (expected file.mtx or file.op4:NAME)");
-    }
-    Ok(rotorvib_io::read_sparse_real(Path::new(p), name)?)
+    Ok(rotorvib_io::MatrixSource::parse(spec)?.read_sparse_real()?)
 }
 
 /// One progress bar per stage of the sparse reduction, on stderr, only on a terminal.

@@ -4,7 +4,7 @@ use crate::output::AtomicFile;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use faer::Mat;
-use rotorvib_io::{CsvWriter, Matrix, read_matrix_market};
+use rotorvib_io::{CsvWriter, Matrix};
 use rotorvib_ss::{
     Channel, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, Parallelism, Quantity, SsError,
     StateSpace,
@@ -15,17 +15,17 @@ use std::time::Instant;
 /// Arguments of `rotorvib frf`.
 #[derive(Debug, Args)]
 pub struct FrfArgs {
-    /// State matrix A (n×n), Matrix Market.
-    #[arg(long = "a", value_name = "A.mtx")]
+    /// State matrix A (n×n).
+    #[arg(long = "a", value_name = "A", help = format!("State matrix A (n×n): {}", rotorvib_io::matrix_source_help()))]
     a: PathBuf,
-    /// Input matrix B (n×m), Matrix Market.
-    #[arg(long = "b", value_name = "B.mtx")]
+    /// Input matrix B (n×m).
+    #[arg(long = "b", value_name = "B", help = format!("Input matrix B (n×m): {}", rotorvib_io::matrix_source_help()))]
     b: PathBuf,
-    /// Output matrix C (p×n), Matrix Market.
-    #[arg(long = "c", value_name = "C.mtx")]
+    /// Output matrix C (p×n).
+    #[arg(long = "c", value_name = "C", help = format!("Output matrix C (p×n): {}", rotorvib_io::matrix_source_help()))]
     c: PathBuf,
-    /// Feedthrough matrix D (p×m), Matrix Market; zero when omitted.
-    #[arg(long = "d", value_name = "D.mtx")]
+    /// Feedthrough matrix D (p×m); zero when omitted.
+    #[arg(long = "d", value_name = "D", help = format!("Feedthrough matrix D (p×m), zero when omitted: {}", rotorvib_io::matrix_source_help()))]
     d: Option<PathBuf>,
     /// File with one frequency ω in rad/s per line (blank lines and lines starting with # are skipped).
     #[arg(long, value_name = "FILE", conflicts_with = "freq_hz")]
@@ -124,7 +124,8 @@ fn omega_path(out: &Path) -> PathBuf {
 }
 
 fn read_real(path: &Path, role: &str) -> Result<Mat<f64>> {
-    match read_matrix_market(path)? {
+    let source = rotorvib_io::MatrixSource::parse(&path.to_string_lossy())?;
+    match source.read()? {
         Matrix::Real(m) => Ok(m),
         Matrix::Complex(_) => bail!(
             "{}: the {role} matrix must be real, the file holds complex values",

@@ -18,6 +18,10 @@
 //!   variable: dense [`Matrix`], sparse [`SparseMatrix`], or the kind of a non-numeric one),
 //!   [`read_mat_matrix`] (one variable, dense), [`write_mat`] (uncompressed, double). Compressed
 //!   and uncompressed elements, either byte order, all numeric classes, complex, logical, sparse.
+//! - **Matrix references** ([`MatrixSource`]): `file.mtx`, `file.op4:NAME` or `file.mat:NAME`, the
+//!   format taken from the ending by the one list [`MATRIX_FORMATS`]; every command and scenario
+//!   key that names a matrix file parses it with [`MatrixSource::parse`], and its help text is
+//!   [`matrix_source_help`].
 //! - **DOF maps** (`grid,component` CSV): [`read_dof_map`].
 //! - **UFF dataset 58** (function at nodal DOF) for complex FRFs: [`write_uff58`]; and CSV
 //!   tables: [`write_csv`].
@@ -55,6 +59,7 @@ mod matrix;
 mod mm;
 mod npy;
 mod op4;
+mod source;
 mod sparse;
 mod table;
 mod text;
@@ -76,6 +81,10 @@ pub use npy::{NpyArray, read_npy, write_npy_complex, write_npy_real};
 pub use op4::{
     Endian, Op4Encoding, Op4Matrix, Op4Precision, Op4Storage, Op4Type, Op4WriteOptions, parse_op4,
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
+};
+pub use source::{
+    MATRIX_FORMATS, MatrixFormat, MatrixFormatInfo, MatrixSource, MatrixSourceError,
+    matrix_source_help,
 };
 pub use sparse::{csc_from_triplets, read_sparse_real};
 pub use table::{CsvCell, CsvTable, CsvWriter, write_csv};

@@ -23,44 +23,23 @@ pub(crate) use interconnect::*;
 pub(crate) use rotor::*;
 pub(crate) use structure::*;
 
-/// Reads a matrix named `file.mtx` or `file.op4:NAME`, relative to `base`.
+/// Reads a matrix named `file.mtx`, `file.op4:NAME` or `file.mat:NAME` (rotorvib-io's
+/// `MatrixSource`), relative to `base`.
 pub(crate) fn read_matrix(
     base: &Path,
     spec: &Spanned<String>,
     key: &str,
     d: &mut Diagnostics,
 ) -> Option<Mat<f64>> {
-    let s = spec.get_ref();
-    let (path_part, op4_name) = match s.rsplit_once(':') {
-        Some((p, n)) if p.to_ascii_lowercase().ends_with(".op4") => (p, Some(n)),
-        _ => (s.as_str(), None),
-    };
-    let path = base.join(path_part);
-    let lower = path_part.to_ascii_lowercase();
-    let result = if lower.ends_with(".op4") {
-        match op4_name {
-            Some(n) => rotorvib_io::read_op4_matrix(&path, n),
-            None => {
-                d.at(
-                    &spec.span(),
-                    format!(
-                        "plant.{key}: an OP4 file holds several matrices: name one as '{s}:NAME'"
-                    ),
-                );
-                return None;
-            }
+    let source = match rotorvib_io::MatrixSource::parse(spec.get_ref()) {
+        Ok(source) => source.resolve(base),
+        Err(e) => {
+            d.at(&spec.span(), format!("plant.{key}: {e}"));
+            return None;
         }
-    } else if lower.ends_with(".mtx") || lower.ends_with(".mm") {
-        rotorvib_io::read_matrix_market(&path)
-    } else {
-        d.at(
-            &spec.span(),
-            format!(
-                "plant.{key}: '{s}' is neither a Matrix Market (.mtx) nor an OP4 (.op4:NAME) file"
-            ),
-        );
-        return None;
     };
+    let path = source.path.clone();
+    let result = source.read();
     match result {
         Ok(Matrix::Real(m)) => Some(m),
         Ok(Matrix::Complex(_)) => {

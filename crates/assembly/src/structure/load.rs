@@ -230,19 +230,8 @@ pub(crate) fn axis_name(e: [f64; 3]) -> Option<&'static str> {
     }
 }
 
-/// Splits `file.op4:NAME` into the path and the matrix name; `file.mtx` has no name.
-pub fn split_matrix_source(spec: &str) -> (&str, Option<&str>) {
-    if let Some((path, name)) = spec.rsplit_once(':') {
-        let lower = path.to_ascii_lowercase();
-        if lower.ends_with(".op4") && !name.is_empty() && !name.contains(['/', '\\']) {
-            return (path, Some(name));
-        }
-    }
-    (spec, None)
-}
-
-/// Reads a real matrix from `file.mtx` (Matrix Market) or `file.op4:NAME` (NASTRAN OP4, ASCII
-/// or binary), the path relative to `base`.
+/// Reads a real matrix from a reference rotorvib-io's `MatrixSource` parses (`file.mtx`,
+/// `file.op4:NAME`, `file.mat:NAME`), the path relative to `base`.
 ///
 /// # Errors
 /// [`StructureError::Matrix`] naming the file (and the line or record) when it cannot be read,
@@ -254,29 +243,15 @@ pub fn split_matrix_source(spec: &str) -> (&str, Option<&str>) {
 /// assert_eq!(k.nrows(), k.ncols());
 /// ```
 pub fn read_matrix_source(spec: &str, base: &Path) -> Result<Mat<f64>, StructureError> {
-    let (p, name) = split_matrix_source(spec);
-    let path = base.join(p);
     let err = |message: String| StructureError::Matrix {
         source_spec: spec.to_string(),
         message,
     };
-    let lower = p.to_ascii_lowercase();
-    let m = if let Some(name) = name {
-        rotorvib_io::read_op4_matrix(&path, name).map_err(|e| err(e.to_string()))?
-    } else if lower.ends_with(".op4") {
-        return Err(err(format!(
-            "{}: an OP4 file holds several matrices: write `{}:NAME`",
-            path.display(),
-            p
-        )));
-    } else if lower.ends_with(".mtx") || lower.ends_with(".mm") {
-        rotorvib_io::read_matrix_market(&path).map_err(|e| err(e.to_string()))?
-    } else {
-        return Err(err(format!(
-            "{}: unknown matrix format (expected file.mtx or file.op4:NAME)",
-            path.display()
-        )));
-    };
+    let source = rotorvib_io::MatrixSource::parse(spec)
+        .map_err(|e| err(e.to_string()))?
+        .resolve(base);
+    let path = source.path.clone();
+    let m = source.read().map_err(|e| err(e.to_string()))?;
     match m {
         Matrix::Real(m) => Ok(m),
         Matrix::Complex(_) => Err(err(format!(

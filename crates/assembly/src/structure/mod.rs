@@ -34,7 +34,7 @@ mod load;
 mod tests;
 use elements::*;
 use load::*;
-pub use load::{load_structure, read_dof_map_source, read_matrix_source, split_matrix_source};
+pub use load::{load_structure, read_dof_map_source, read_matrix_source};
 
 /// A whole structure file.
 #[derive(Debug, Deserialize)]
