@@ -12,6 +12,7 @@ mod frf;
 mod modes;
 mod output;
 mod run;
+mod shard;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -35,6 +36,9 @@ enum Command {
     /// Run a TOML scenario (default: the embedded generic 5-blade helicopter) and write its
     /// results (summary.json, one CSV per analysis, plots, UFF files).
     Run(run::RunArgs),
+    /// Combine the shard folders of `rotorvib run --shard K/N` into the folder a whole run
+    /// writes.
+    Merge(shard::MergeArgs),
     /// Validate a TOML scenario without running it.
     Check(run::CheckArgs),
     /// List the analyses (and device presets) a scenario can use.
@@ -53,6 +57,7 @@ fn main() -> ExitCode {
         Command::Modes(args) => modes::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Check(args) => run::check(&args),
+        Command::Merge(args) => shard::merge(&args),
         Command::List => run::list(),
     };
     let interrupted = ExitCode::from(output::INTERRUPTED_STATUS as u8);

@@ -39,6 +39,10 @@ pub struct RunArgs {
     /// are replaced, other files kept).
     #[arg(long)]
     force: bool,
+    /// Compute slice K of N of the samples of every study analysis and write a shard folder
+    /// (the other analyses run in shard 1 only); `rotorvib merge` combines the N shards.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<crate::shard::Shard>,
 }
 
 /// Arguments of `rotorvib check`.
@@ -110,7 +114,7 @@ pub fn list() -> Result<()> {
 }
 
 /// The writer's refusals that `--force` lifts, with that hint.
-fn force_hint(e: rotorvib_results::Error) -> anyhow::Error {
+pub(crate) fn force_hint(e: rotorvib_results::Error) -> anyhow::Error {
     match e {
         rotorvib_results::Error::NotResultFolder { .. }
         | rotorvib_results::Error::Foreign { .. } => {
@@ -138,6 +142,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
             model.name
         ),
     };
+    if let Some(shard) = args.shard {
+        let text = match &args.scenario {
+            Some(p) => rotorvib_io::read_text(p)?,
+            None => DEFAULT_SCENARIO.to_string(),
+        };
+        let s = crate::shard::run_shard(&model, &text, shard, threads, &dest, wopts)
+            .map_err(|e| anyhow!("{label}: {}", output::message(&e)))?;
+        return output::print(&s);
+    }
     // Refused before anything is computed (and checked again under the lock).
     ResultWriter::precheck(&dest, &wopts).map_err(force_hint)?;
     let pool = rayon::ThreadPoolBuilder::new()

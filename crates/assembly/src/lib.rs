@@ -40,6 +40,7 @@ pub mod structure;
 pub mod tuning;
 
 pub use analysis::modes;
+pub use analysis::study;
 
 pub use model::{
     ANALYSIS_KINDS, Analysis, AnalysisKind, LoadCase, Model, Rotor, ScenarioError, Sensor,

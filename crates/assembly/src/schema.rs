@@ -438,6 +438,18 @@ pub struct AnalysisSpec {
     pub values: Option<Spanned<Vec<f64>>>,
     /// Robust tune: `rotor-speed` (default) or `parameter` (over a family plant's parameter).
     pub over: Option<Spanned<String>>,
+    /// Study: the harmonic or tune analysis run on every sample.
+    pub analysis: Option<Spanned<String>>,
+    /// Study: `monte-carlo`, `latin-hypercube` or `grid`.
+    pub method: Option<Spanned<String>>,
+    /// Study: the seed of the draws (default 0).
+    pub seed: Option<Spanned<i64>>,
+    /// Study: the quantities drawn.
+    pub vary: Option<Vec<Spanned<crate::model::study::VarySpec>>>,
+    /// Study: the probability that PI exceeds this limit, percent, is reported.
+    pub pi_limit_percent: Option<Spanned<f64>>,
+    /// Study: the probability that the worst sensor ratio exceeds this limit is reported.
+    pub ratio_limit: Option<Spanned<f64>>,
 }
 
 /// One tuning variable: a device parameter with bounds.

@@ -36,6 +36,7 @@
 
 mod atomic;
 mod folder;
+mod histogram;
 mod lock;
 mod plots;
 mod registry;
@@ -43,6 +44,7 @@ mod run;
 
 pub use atomic::AtomicFile;
 pub use folder::{MARKER, ResultWriter, WriteOptions, check_file_name, read_manifest};
+pub use histogram::{study_histogram, study_plot_title};
 pub use plots::{harmonic_chart, sensor_order, sweep_chart, wants_log_scale};
 pub use registry::{Cleanup, is_cancelled, request_cancel, reset_cancel};
 pub use run::{Written, uff_records, write_run};

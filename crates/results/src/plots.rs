@@ -22,7 +22,7 @@ use std::sync::OnceLock;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// The family every plot uses.
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// One colour per configuration, in order; the nominal plant of a sweep is always black.
 pub const SET_COLOURS: [RGBColor; 8] = [
@@ -36,7 +36,7 @@ pub const SET_COLOURS: [RGBColor; 8] = [
     RGBColor(0x17, 0xbe, 0xcf),
 ];
 
-fn register() -> Result<()> {
+pub(crate) fn register() -> Result<()> {
     static OK: OnceLock<bool> = OnceLock::new();
     if *OK.get_or_init(|| register_font(FAMILY, FontStyle::Normal, FONT).is_ok()) {
         Ok(())
@@ -386,6 +386,14 @@ pub(crate) fn write_plots(
                 harmonic_chart(&p, &title, &rs).map_err(plot(&name))?;
                 written.push(name);
             }
+        }
+    }
+    for a in &summary.analyses {
+        if let Some(study) = &a.study {
+            let title = crate::histogram::study_plot_title(&a.name, study);
+            let p = w.path(&study.plot)?;
+            crate::histogram::study_histogram(&p, &title, study).map_err(plot(&study.plot))?;
+            written.push(study.plot.clone());
         }
     }
     for s in sweeps {

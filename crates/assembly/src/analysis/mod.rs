@@ -12,6 +12,7 @@ pub mod modes;
 pub mod parameter;
 pub mod rpm;
 pub mod stability;
+pub mod study;
 pub mod sweep;
 pub mod tune;
 
@@ -20,6 +21,7 @@ pub(crate) use harmonic::*;
 pub(crate) use parameter::*;
 pub(crate) use rpm::*;
 pub(crate) use stability::*;
+pub(crate) use study::{StudyRunner, carry_over, run_study};
 pub(crate) use sweep::*;
 pub(crate) use tune::*;
 
@@ -68,6 +70,8 @@ pub enum AnalysisKind {
         /// The parameter values.
         values: Vec<f64>,
     },
+    /// A design study: samples of scenario quantities, a harmonic or tune analysis on each.
+    Study(crate::model::study::StudySpec),
 }
 
 /// A tuning study.
@@ -99,6 +103,7 @@ impl AnalysisKind {
             AnalysisKind::Rpm { .. } => "rpm",
             AnalysisKind::Modes { .. } => "modes",
             AnalysisKind::Parameter { .. } => "parameter",
+            AnalysisKind::Study(_) => "study",
         }
     }
 }
@@ -152,6 +157,7 @@ pub const ANALYSIS_KINDS: &[AnalysisKindInfo] = &[
     sweep::KIND,
     stability::KIND,
     modes::KIND,
+    study::KIND,
 ];
 
 /// What an analysis's run may read and change: the model (a tuning writes its optimum into the
@@ -164,6 +170,7 @@ pub(crate) struct RunCx<'a> {
     pub(crate) opts: &'a RunOptions,
     pub(crate) progress: &'a (dyn Fn(Progress<'_>) + Sync),
     pub(crate) out: &'a mut RunOutput,
+    pub(crate) studies: &'a StudyRunner<'a>,
 }
 
 /// Runs one analysis: its summary entry is filled in `summary`, its table returned.
@@ -179,6 +186,7 @@ pub(crate) fn run_kind(
         opts,
         progress,
         out,
+        studies,
     } = cx;
     let frf = *frf;
     Ok(match &a.kind {
@@ -213,17 +221,7 @@ pub(crate) fn run_kind(
         AnalysisKind::Tune(t) => {
             let (s, table) = tune(model, a, t, frf, opts, &mut out.lines)?;
             // Carry the optimum over to the analyses that follow.
-            for p in &s.parameters {
-                let di = model
-                    .devices
-                    .iter()
-                    .position(|d| d.recipe.name == p.device)
-                    .expect("tuned devices exist");
-                model.devices[di]
-                    .recipe
-                    .params
-                    .push((p.name.clone(), p.value));
-            }
+            carry_over(model, &s);
             **built = Built::new(model)?;
             summary.tuning = Some(s);
             table
@@ -241,6 +239,11 @@ pub(crate) fn run_kind(
         AnalysisKind::Modes { .. } => {
             let (m, table) = crate::modes::modes_table(model, a)?;
             summary.modes = Some(m);
+            table
+        }
+        AnalysisKind::Study(s) => {
+            let (r, table) = run_study(model, a, s, frf, studies, &mut out.lines)?;
+            summary.study = Some(r);
             table
         }
     })

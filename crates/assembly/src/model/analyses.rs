@@ -102,6 +102,7 @@ pub(crate) fn validate_analyses(
                 None
             }
         };
+        study::refuse_study_keys(a, name, d);
         if let (Some(c), false) = (&a.cb_modes, a.kind.get_ref() == "modes") {
             d.at(
                 &c.span(),
@@ -111,9 +112,10 @@ pub(crate) fn validate_analyses(
         if let Some(kind) = &kind {
             // Periodic devices have a harmonic closure, not a K(ω): harmonic analyses only.
             let used: Vec<usize> = match kind {
-                AnalysisKind::Harmonic | AnalysisKind::Stability | AnalysisKind::Modes { .. } => {
-                    Vec::new()
-                }
+                AnalysisKind::Harmonic
+                | AnalysisKind::Stability
+                | AnalysisKind::Modes { .. }
+                | AnalysisKind::Study(_) => Vec::new(),
                 AnalysisKind::Tune(t) => vec![t.set],
                 _ => device_sets.clone(),
             };

@@ -20,6 +20,7 @@ pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec};
 mod analyses;
 mod devices;
 mod loads;
+pub mod study;
 use crate::plant::*;
 use analyses::*;
 use devices::*;

@@ -14,6 +14,7 @@ pub use crate::analysis::harmonic::{HarmonicBalance, HarmonicRecord, SensorRecor
 pub use crate::analysis::parameter::ParameterRecord;
 pub use crate::analysis::rpm::RpmRecord;
 pub use crate::analysis::stability::{StabilityDetail, StabilitySummary};
+pub use crate::analysis::study::StudyRunner;
 pub use crate::analysis::sweep::{SweepCurve, SweepData, SweepPeak, SweepSummary};
 pub use crate::analysis::tune::{TunedValue, TuningSummary};
 use crate::analysis::*;
@@ -102,6 +103,9 @@ pub struct AnalysisSummary {
     /// Parameter: J and PI over the family's parameter.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parameter: Option<Vec<ParameterRecord>>,
+    /// Study: its header, the statistics of its rows and the histogram.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub study: Option<crate::analysis::study::StudySummary>,
 }
 
 /// A finished run: the summary and one table per analysis (file name, table).
@@ -163,6 +167,35 @@ pub fn run_with_progress(
     opts: &RunOptions,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<RunOutput, RunError> {
+    let threads = match opts.parallelism {
+        Parallelism::Sequential => 1,
+        _ => rayon::current_num_threads(),
+    };
+    let rows =
+        |plan: &crate::analysis::study::StudyPlan| plan.run_samples(0..plan.samples(), threads);
+    run_with_studies(
+        model_in,
+        opts,
+        progress,
+        &StudyRunner {
+            rows: &rows,
+            studies_only: false,
+        },
+    )
+}
+
+/// [`run_with_progress`], with the rows of every study from `runner` (a slice of them for a
+/// shard, or rows computed elsewhere); with [`StudyRunner::studies_only`] only the studies are
+/// reported (the tune analyses before them still run: a study starts from their optimum).
+///
+/// # Errors
+/// As [`run`], and the runner's.
+pub fn run_with_studies(
+    model_in: &Model,
+    opts: &RunOptions,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+    runner: &StudyRunner<'_>,
+) -> Result<RunOutput, RunError> {
     // Tuning analyses write their optimum into the device recipes for the analyses after them.
     let mut model_owned = model_in.clone();
     let model = &mut model_owned;
@@ -191,6 +224,10 @@ pub fn run_with_progress(
         .extend(model.warnings.iter().map(|w| format!("warning: {w}")));
     let analyses = model.analyses.clone();
     for (index, a) in analyses.iter().enumerate() {
+        let is_study = matches!(a.kind, AnalysisKind::Study(_));
+        if runner.studies_only && !is_study && !matches!(a.kind, AnalysisKind::Tune(_)) {
+            continue;
+        }
         let steps = match &a.kind {
             AnalysisKind::Sweep { omegas_rad_s, .. } => {
                 let (_, sets) = configs(model, a);
@@ -216,6 +253,7 @@ pub fn run_with_progress(
             rpm: None,
             modes: None,
             parameter: None,
+            study: None,
         };
         let table = run_kind(
             &mut RunCx {
@@ -225,12 +263,16 @@ pub fn run_with_progress(
                 opts,
                 progress,
                 out: &mut out,
+                studies: runner,
             },
             a,
             &mut summary,
         )?;
         if !matches!(a.kind, AnalysisKind::Sweep { .. }) {
             progress(Progress::Step { n: 1 });
+        }
+        if runner.studies_only && !is_study {
+            continue;
         }
         out.summary.analyses.push(summary);
         out.tables.push((table_name, table));

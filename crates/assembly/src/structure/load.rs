@@ -529,6 +529,7 @@ pub(crate) fn build_component(
         }
     }
     let kind = c.kind.get_ref().as_str();
+    let mut elements = None;
     let component = match kind {
         "elements" => {
             for (key, given) in [
@@ -549,7 +550,10 @@ pub(crate) fn build_component(
             let model = element_model(d, c, &cname, nodes, &known);
             match (model, d_len(d) == before) {
                 (Some(model), true) => match model.build(&cname) {
-                    Ok(comp) => Some(comp),
+                    Ok(comp) => {
+                        elements = Some(model);
+                        Some(comp)
+                    }
                     Err(e) => {
                         d.at(&span(cs), format!("component `{cname}`: {e}"));
                         None
@@ -636,5 +640,9 @@ pub(crate) fn build_component(
     if c.cb.is_some() && cb.is_none() {
         return None;
     }
-    component.map(|component| StructureComponent { component, cb })
+    component.map(|component| StructureComponent {
+        component,
+        cb,
+        elements,
+    })
 }

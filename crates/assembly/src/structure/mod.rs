@@ -340,6 +340,9 @@ pub struct StructureComponent {
     pub component: Component,
     /// Craig–Bampton settings, if the file gives them.
     pub cb: Option<CbConfig>,
+    /// The finite elements it was built from (`kind = "elements"`), kept so that a design
+    /// study can rebuild it with changed element properties; `None` for a matrix component.
+    pub elements: Option<rotorvib_cms::Model>,
 }
 
 /// A validated structure, ready to be reduced, assembled and exported.
@@ -479,33 +482,61 @@ pub fn build_system(
     model: &StructureModel,
     reduction: Reduction,
 ) -> Result<System, StructureError> {
-    let mut comps = Vec::with_capacity(model.components.len());
-    for sc in &model.components {
-        let reduced = match (&sc.cb, reduction) {
-            (None, _) | (_, Reduction::Full) => sc.component.clone(),
-            (Some(cfg), Reduction::AsSpecified) => {
-                craig_bampton(&sc.component, cfg)
-                    .map_err(model.build_err(format!(
-                        "craig-bampton reduction of component `{}`",
-                        sc.component.name()
-                    )))?
-                    .reduced
-            }
-            (Some(cfg), Reduction::Modes(n)) => {
-                let cfg = CbConfig {
-                    modes: ModeSelection::Count(n),
-                    ..cfg.clone()
-                };
-                craig_bampton(&sc.component, &cfg)
-                    .map_err(model.build_err(format!(
-                        "craig-bampton reduction of component `{}` with {n} modes",
-                        sc.component.name()
-                    )))?
-                    .reduced
-            }
-        };
-        comps.push(reduced);
-    }
+    let comps = model
+        .components
+        .iter()
+        .enumerate()
+        .map(|(i, sc)| reduce_component(model, i, &sc.component, reduction))
+        .collect::<Result<Vec<_>, _>>()?;
+    assemble_components(model, comps)
+}
+
+/// Component `index` of `model` as [`build_system`] uses it: `component` (the model's own, or
+/// one rebuilt with changed element properties) reduced by the component's Craig–Bampton
+/// settings as `reduction` says, or returned whole.
+///
+/// # Errors
+/// [`StructureError::Build`] naming the component for a failed reduction.
+pub fn reduce_component(
+    model: &StructureModel,
+    index: usize,
+    component: &Component,
+    reduction: Reduction,
+) -> Result<Component, StructureError> {
+    Ok(match (&model.components[index].cb, reduction) {
+        (None, _) | (_, Reduction::Full) => component.clone(),
+        (Some(cfg), Reduction::AsSpecified) => {
+            craig_bampton(component, cfg)
+                .map_err(model.build_err(format!(
+                    "craig-bampton reduction of component `{}`",
+                    component.name()
+                )))?
+                .reduced
+        }
+        (Some(cfg), Reduction::Modes(n)) => {
+            let cfg = CbConfig {
+                modes: ModeSelection::Count(n),
+                ..cfg.clone()
+            };
+            craig_bampton(component, &cfg)
+                .map_err(model.build_err(format!(
+                    "craig-bampton reduction of component `{}` with {n} modes",
+                    component.name()
+                )))?
+                .reduced
+        }
+    })
+}
+
+/// Joins the (reduced) components of `model`, one per component in file order, as its
+/// `[assembly]` says.
+///
+/// # Errors
+/// [`StructureError::Build`] for a failed assembly.
+pub fn assemble_components(
+    model: &StructureModel,
+    mut comps: Vec<Component>,
+) -> Result<System, StructureError> {
     if comps.len() == 1 && model.join.joints.is_empty() {
         return Ok(System::single(comps.pop().expect("one component")));
     }
@@ -605,13 +636,13 @@ pub fn export_structure(model: &StructureModel) -> Result<ModalModel, StructureE
         file: model.file.clone(),
         what: what.to_string(),
     };
-    let cutoff_hz = model
-        .cutoff_hz
-        .ok_or_else(|| missing("the plant needs an [export] table with cutoff_hz"))?;
-    let damping = model
-        .damping
-        .clone()
-        .ok_or_else(|| missing("the plant needs a [damping] table"))?;
+    // Checked before the reductions and the eigenproblem, which cost far more.
+    if model.cutoff_hz.is_none() {
+        return Err(missing("the plant needs an [export] table with cutoff_hz"));
+    }
+    if model.damping.is_none() {
+        return Err(missing("the plant needs a [damping] table"));
+    }
     if model.outputs.is_empty() {
         return Err(missing("the plant needs at least one [[sensors]] entry"));
     }
@@ -619,12 +650,32 @@ pub fn export_structure(model: &StructureModel) -> Result<ModalModel, StructureE
         return Err(missing("the plant needs at least one [[forces]] entry"));
     }
     let sys = build_system(model, Reduction::AsSpecified)?;
+    export_system(model, &sys)
+}
+
+/// The modal state space of an assembled `sys` of `model` (see [`export_structure`]), with the
+/// model's sensors, forces, damping and cutoff.
+///
+/// # Errors
+/// As [`export_structure`].
+pub fn export_system(model: &StructureModel, sys: &System) -> Result<ModalModel, StructureError> {
+    let missing = |what: &str| StructureError::Missing {
+        file: model.file.clone(),
+        what: what.to_string(),
+    };
+    let cutoff_hz = model
+        .cutoff_hz
+        .ok_or_else(|| missing("the plant needs an [export] table with cutoff_hz"))?;
+    let damping = model
+        .damping
+        .clone()
+        .ok_or_else(|| missing("the plant needs a [damping] table"))?;
     let cfg = ExportConfig {
         cutoff_hz,
         damping,
         rigid_threshold_hz: model.rigid_threshold_hz,
     };
-    export_state_space(&sys, &model.outputs, &model.inputs, &cfg)
+    export_state_space(sys, &model.outputs, &model.inputs, &cfg)
         .map_err(model.build_err("state-space export".into()))
 }
 
