@@ -225,6 +225,14 @@ fn study_keys_are_validated_with_their_place() {
         .replace(
             "name = \"nb\"\nkind = \"harmonic\"\ndevice_sets = [\"tma\"]",
             "name = \"nb\"\nkind = \"harmonic\"\nseed = 3",
+        )
+        .replace(
+            "analysis = \"nb\"\nmethod = \"grid\"",
+            "analysis = \"nb\"\nmethod = \"grid\"\nsamples = 4",
+        )
+        .replace(
+            "analysis = \"nb\"\nmethod = \"monte-carlo\"",
+            "analysis = \"nope\"\nmethod = \"monte-carlo\"",
         );
     let e = load_scenario(&scenario_path(), &bad)
         .unwrap_err()
@@ -235,7 +243,8 @@ fn study_keys_are_validated_with_their_place() {
         "relative_sd 0.5 is above 0.1",
         "lower belongs to a uniform distribution",
         "seed belongs to a study analysis",
-        "'nb' must compare exactly one device set",
+        "a grid study draws the product of its levels",
+        "analysis 'detuned': no analysis named 'nope'",
     ] {
         assert!(e.contains(want), "missing '{want}' in:\n{e}");
     }

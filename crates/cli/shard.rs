@@ -372,9 +372,11 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
         .collect();
     if !missing.is_empty() {
         bail!(
-            "shard{} {} missing",
-            if missing.len() == 1 { " is" } else { "s are" },
-            missing.join(", ")
+            "shard{} {} {} missing: give all {} shard folders",
+            if missing.len() == 1 { "" } else { "s" },
+            missing.join(", "),
+            if missing.len() == 1 { "is" } else { "are" },
+            first.of
         );
     }
     let dir1 = shards[0].1;

@@ -27,8 +27,9 @@
 //! }
 //! pub fn run_study_samples(model: &Model, analysis: &str, range: Range<usize>, threads: usize)
 //!     -> Result<Vec<StudyRow>, RunError>
-//! pub fn finish_study(header: &StudyHeader, rows: &[StudyRow])
-//!     -> Result<(StudySummary, CsvTable), RunError>
+//! pub fn finish_study(header: &StudyHeader, name: &str, rows: &[StudyRow])
+//!     -> Result<(StudySummary, CsvTable), RunError>        // name: the study analysis'
+//! // in rotorvib_assembly::run:
 //! pub fn run_with_studies(model: &Model, opts: &RunOptions,
 //!     progress: &(dyn Fn(Progress<'_>) + Sync), runner: &StudyRunner<'_>)
 //!     -> Result<RunOutput, RunError>
