@@ -391,7 +391,13 @@ fn shipped_structural_samples_equal_a_fresh_load_of_the_changed_airframe() {
     let plan = study_plan(&m, "scatter").unwrap();
     let names = plan.parameter_names();
     assert_eq!(names.len(), 9);
-    let r = &plan.run_samples(0..1, 1).unwrap()[0];
+    // Two structural samples on two threads equal each on one thread, bit for bit (the
+    // reductions and eigenproblems run on one thread inside every sample).
+    let two = plan.run_samples(0..2, 2).unwrap();
+    let mut one = plan.run_samples(0..1, 1).unwrap();
+    one.extend(plan.run_samples(1..2, 1).unwrap());
+    assert_eq!(two, one);
+    let r = &one[0];
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("generic-5-blade")).unwrap();
     let mut airframe =

@@ -242,7 +242,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Study(s) => {
-            let (r, table) = run_study(model, a, s, frf, studies, &mut out.lines)?;
+            let (r, table) = run_study(model, a, s, studies, &mut out.lines)?;
             summary.study = Some(r);
             table
         }

@@ -349,7 +349,10 @@ impl StudyPlan {
         pool.install(|| {
             range
                 .into_par_iter()
-                .map(|i| self.evaluate(i))
+                .map_init(one_thread, |one, i| match one {
+                    Ok(p) => p.install(|| self.evaluate(i)),
+                    Err(e) => Err(self.sample_error(i, &self.draw(i), e)),
+                })
                 .collect::<Result<Vec<_>, _>>()
         })
     }
@@ -490,6 +493,16 @@ impl StudyPlan {
             min_damping_ratio: r.stability.min_damping_ratio,
         })
     }
+}
+
+/// A pool of one thread: a sample (and what a plan computes once) runs inside one, so that the
+/// linear algebra's own parallelism (faer's `Par::rayon(0)` takes the current pool's size)
+/// is one thread whatever the caller's pool, and the numbers do not depend on it.
+fn one_thread() -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| format!("cannot start a worker thread: {e}"))
 }
 
 /// The plant's prepared frequency response, as a run prepares it.
@@ -640,8 +653,19 @@ pub(crate) fn plan_at(
     model: &Model,
     a: &Analysis,
     spec: &StudySpec,
-    frf: &FrequencyResponse,
 ) -> Result<StudyPlan, RunError> {
+    let err = |reason: String| RunError::Objective {
+        analysis: a.name.clone(),
+        reason,
+    };
+    one_thread()
+        .map_err(err)?
+        .install(|| plan_one_thread(model, a, spec))
+}
+
+/// [`plan_at`] on one thread: the untouched components' reductions, the nominal plant (rebuilt
+/// from the structure where the plant is the structure alone) and its preparation.
+fn plan_one_thread(model: &Model, a: &Analysis, spec: &StudySpec) -> Result<StudyPlan, RunError> {
     let err = |reason: String| RunError::Objective {
         analysis: a.name.clone(),
         reason,
@@ -748,34 +772,40 @@ pub(crate) fn plan_at(
             _ => None,
         })
         .collect();
-    let (structure, reduced) = match (&model.structure, structural.is_empty()) {
-        (Some(s), false) => {
+    let mut working = model.clone();
+    working.structure = None;
+    let (structure, reduced) = match (&model.structure, spec.bare_structure) {
+        (Some(s), true) => {
             // The components no sample touches are reduced once, here.
             let reduced = s
                 .components
                 .iter()
                 .enumerate()
                 .map(|(ci, c)| {
-                    if structural.contains(&ci) {
-                        Ok(None)
-                    } else {
-                        crate::structure::reduce_component(
-                            s,
-                            ci,
-                            &c.component,
-                            Reduction::AsSpecified,
-                        )
-                        .map(Some)
-                    }
+                    crate::structure::reduce_component(s, ci, &c.component, Reduction::AsSpecified)
                 })
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| err(e.to_string()))?;
-            (Some(s.clone()), reduced)
+            // The nominal plant, rebuilt here on one thread like every sample's.
+            let sys = crate::structure::assemble_components(s, reduced.clone())
+                .map_err(|e| err(e.to_string()))?;
+            working.plant = crate::structure::export_system(s, &sys)
+                .map_err(|e| err(e.to_string()))?
+                .state_space;
+            let reduced: Vec<Option<rotorvib_cms::Component>> = reduced
+                .into_iter()
+                .enumerate()
+                .map(|(ci, c)| (!structural.contains(&ci)).then_some(c))
+                .collect();
+            if structural.is_empty() {
+                (None, Vec::new())
+            } else {
+                (Some(s.clone()), reduced)
+            }
         }
         _ => (None, Vec::new()),
     };
-    let mut working = model.clone();
-    working.structure = None;
+    let frf = prepare(&working)?;
     let lhs = if spec.method == SamplingMethod::LatinHypercube {
         lhs_permutations(spec.seed, spec.samples, spec.vary.len())
     } else {
@@ -787,7 +817,7 @@ pub(crate) fn plan_at(
         spec: spec.clone(),
         model: working,
         wrapped,
-        frf: frf.clone(),
+        frf,
         structure,
         reduced,
         lhs,
@@ -834,7 +864,7 @@ pub fn study_plan(model: &Model, analysis: &str) -> Result<StudyPlan, RunError> 
     let AnalysisKind::Study(spec) = &a.kind else {
         unreachable!("found as a study")
     };
-    plan_at(&m, a, spec, &frf)
+    plan_at(&m, a, spec)
 }
 
 /// Rows `range` of the study `analysis` of `model` on `threads` threads:
@@ -1014,11 +1044,10 @@ pub(crate) fn run_study(
     model: &Model,
     a: &Analysis,
     spec: &StudySpec,
-    frf: &FrequencyResponse,
     runner: &StudyRunner<'_>,
     lines: &mut Vec<String>,
 ) -> Result<(StudySummary, CsvTable), RunError> {
-    let plan = plan_at(model, a, spec, frf)?;
+    let plan = plan_at(model, a, spec)?;
     let rows = (runner.rows)(&plan)?;
     let (s, table) = finish_study(&plan.header, &a.name, &rows)?;
     lines.push(format!(

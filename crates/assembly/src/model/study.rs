@@ -160,6 +160,9 @@ pub struct StudySpec {
     pub pi_limit_percent: Option<f64>,
     /// A limit on the worst sensor ratio: the summary gives the probability it is exceeded.
     pub ratio_limit: Option<f64>,
+    /// The plant is exactly the exported structure (`kind = "structure"` without a rotor or
+    /// flight block): a study rebuilds it on one thread, and structural targets are allowed.
+    pub bare_structure: bool,
 }
 
 /// Refuses the study's own keys on an analysis of another kind.
@@ -202,6 +205,8 @@ pub(crate) fn validate_study(
     d: &mut Diagnostics,
 ) -> Option<StudySpec> {
     let before = d_count(d);
+    let p = spec.plant.get_ref();
+    let bare_structure = p.kind.get_ref() == "structure" && p.rotor.is_none() && p.flight.is_none();
     for (key, given) in [
         (
             "load_cases",
@@ -335,6 +340,16 @@ pub(crate) fn validate_study(
                 ),
             );
         }
+        if let (Some(_), false) = (
+            e.target.get_ref().strip_prefix("structure."),
+            bare_structure,
+        ) {
+            d.at(
+                &e.target.span(),
+                format!("analysis '{name}': target '{}': structural targets need a plant that is the structure alone ([plant] kind = \"structure\" without [plant.rotor] or [plant.flight])", e.target.get_ref()),
+            );
+            continue;
+        }
         if let Some(v) =
             validate_variable(e, structure, devices, rotor_omega_rad_s, method, name, d)
         {
@@ -394,6 +409,7 @@ pub(crate) fn validate_study(
         vary,
         pi_limit_percent,
         ratio_limit,
+        bare_structure,
     })
 }
 
