@@ -110,7 +110,7 @@ class RunResult:
 
     ``summary`` is ``summary.json`` as a dict; ``tables`` maps each CSV file name of the folder
     (``nb-response.csv``) to its table: a pandas DataFrame when pandas is installed, else a
-    numpy structured array (numbers as float64, text as objects); ``out`` is the result folder.
+    numpy structured array (integers as int64, other numbers as float64, text as objects); ``out`` is the result folder.
     """
 
     summary: dict
@@ -128,7 +128,7 @@ def _table(header: list, columns: list) -> Any:
     import numpy as np
 
     arrays = [
-        np.asarray(c, dtype=np.float64) if isinstance(c, np.ndarray) else np.asarray(c, dtype=object)
+        c if isinstance(c, np.ndarray) else np.asarray(c, dtype=object)
         for c in columns
     ]
     dtype = [(h, a.dtype) for h, a in zip(header, arrays)]

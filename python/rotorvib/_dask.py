@@ -37,6 +37,18 @@ from .errors import RunError, ScenarioError, VersionMismatchError
 _FOLDERS: dict = {}
 _PLANS: dict = {}
 _LOCK = threading.Lock()
+# Chunks this process computed (read by tests and diagnostics through Client.run).
+_TASKS = [0]
+
+
+def task_count() -> int:
+    """How many chunks this worker process has computed."""
+    return _TASKS[0]
+
+
+def reset_counts() -> None:
+    """Sets this worker's chunk count back to 0."""
+    _TASKS[0] = 0
 
 
 def worker_build() -> tuple:
@@ -84,7 +96,10 @@ def worker_rows(bundle: tuple, study: str, start: int, end: int, build_id: str) 
         plan = _rotorvib.StudyPlan(str(_unpack(bundle)), study)
         with _LOCK:
             _PLANS[key] = plan
-    return plan.rows_json(start, end, 1)
+    rows = plan.rows_json(start, end, 1)
+    with _LOCK:
+        _TASKS[0] += 1
+    return rows
 
 
 def _check_workers(client: Any) -> None:
@@ -135,6 +150,11 @@ def run(path: Path, out: Path | None, client: Any, *, threads, force, chunk_size
     """rotorvib.run with a Dask client (see the module docs)."""
     from . import _result
 
+    kinds = [kind for _, kind in _rotorvib.load_scenario(str(path)).analyses]
+    if "study" not in kinds:
+        # Nothing to spread: the run is the local one.
+        summary, tables, folder = _rotorvib.run_local(str(path), None if out is None else str(out), threads, force)
+        return _result(summary, tables, folder)
     if chunk_size is not None and chunk_size < 1:
         raise RunError(f"chunk_size = {chunk_size}: at least 1 sample per task")
     _check_workers(client)
@@ -169,4 +189,4 @@ def run(path: Path, out: Path | None, client: Any, *, threads, force, chunk_size
     return _result(summary, tables, folder)
 
 
-__all__ = ["run", "worker_build", "worker_rows"]
+__all__ = ["reset_counts", "run", "task_count", "worker_build", "worker_rows"]

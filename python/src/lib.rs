@@ -15,6 +15,7 @@ mod devices;
 mod errors;
 mod scenario;
 mod statespace;
+mod study;
 
 use pyo3::prelude::*;
 
@@ -66,7 +67,10 @@ fn _rotorvib(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<devices::PyPerformanceIndex>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::check, m)?)?;
-    m.add_function(wrap_pyfunction!(scenario::run_local, m)?)?;
+    m.add_function(wrap_pyfunction!(study::run_local, m)?)?;
+    m.add_function(wrap_pyfunction!(study::run_with_rows, m)?)?;
+    m.add_class::<study::PyStudyPlan>()?;
+    m.add_class::<study::PyCancelFlag>()?;
     m.add_function(wrap_pyfunction!(devices::presets, m)?)?;
     m.add_function(wrap_pyfunction!(bundle::scenario_bundle, m)?)?;
     Ok(())

@@ -12,11 +12,10 @@ use crate::errors;
 use crate::statespace::PyStateSpace;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use rotorvib_assembly::run::{RunOutput, run_with_progress};
-use rotorvib_assembly::{Model, RunOptions};
+use rotorvib_assembly::Model;
+use rotorvib_assembly::run::RunOutput;
 use rotorvib_io::CsvCell;
 use rotorvib_results::{ResultWriter, WriteOptions, write_run};
-use rotorvib_ss::Parallelism;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -183,7 +182,7 @@ enum Phase {
 /// What the computing thread and the watching caller share.
 #[derive(Debug)]
 struct Job {
-    abandoned: AtomicBool,
+    abandoned: Arc<AtomicBool>,
     phase: Mutex<Phase>,
 }
 
@@ -219,6 +218,7 @@ impl Destination {
 /// The failure of a run's thread, turned into an exception on the caller's side.
 pub(crate) enum Failure {
     Run(String),
+    Py(PyErr),
     Write(rotorvib_results::Error),
     Abandoned,
 }
@@ -226,6 +226,7 @@ pub(crate) enum Failure {
 fn failure_to_py(f: Failure) -> PyErr {
     match f {
         Failure::Run(msg) => errors::plain("RunError", msg),
+        Failure::Py(e) => e,
         Failure::Write(e) => errors::results(&e),
         Failure::Abandoned => errors::results(&rotorvib_results::Error::Cancelled),
     }
@@ -244,17 +245,17 @@ pub(crate) fn write_folder(dest: &Destination, output: &RunOutput) -> Result<(),
 /// the caller has abandoned the run (a computation made of chunks stops at the next one).
 pub(crate) fn run_watched<F>(py: Python<'_>, dest: Destination, compute: F) -> PyResult<RunOutput>
 where
-    F: FnOnce(&AtomicBool) -> Result<RunOutput, Failure> + Send + 'static,
+    F: FnOnce(Arc<AtomicBool>) -> Result<RunOutput, Failure> + Send + 'static,
 {
     let job = Arc::new(Job {
-        abandoned: AtomicBool::new(false),
+        abandoned: Arc::new(AtomicBool::new(false)),
         phase: Mutex::new(Phase::Computing),
     });
     let worker_job = Arc::clone(&job);
     let handle = std::thread::Builder::new()
         .name("rotorvib-run".into())
         .spawn(move || -> Result<RunOutput, Failure> {
-            let output = compute(&worker_job.abandoned)?;
+            let output = compute(Arc::clone(&worker_job.abandoned))?;
             {
                 let mut phase = worker_job.phase.lock().unwrap_or_else(|e| e.into_inner());
                 if worker_job.abandoned.load(Ordering::SeqCst) {
@@ -329,18 +330,29 @@ pub(crate) type PyTable = (String, Vec<String>, Vec<Py<PyAny>>);
 /// The summary as JSON text, the tables and the folder, for the Python layer.
 pub(crate) type RunResult = (String, Vec<PyTable>, PathBuf);
 
-/// The tables as (file name, header, columns): a column of numbers (reals, integers) becomes a
-/// float64 array, any other a list of str (None for an empty cell).
+/// The tables as (file name, header, columns): a column of integers becomes an int64 array, one
+/// of numbers (reals, or reals and integers) a float64 array, any other a list of str (None for
+/// an empty cell).
 pub(crate) fn tables_to_py(py: Python<'_>, output: &RunOutput) -> PyResult<Vec<PyTable>> {
     let mut out = Vec::new();
     for (name, table) in &output.tables {
         let mut cols = Vec::new();
         for j in 0..table.header.len() {
             let cells: Vec<&CsvCell> = table.rows.iter().filter_map(|r| r.get(j)).collect();
+            let ints = cells.iter().all(|c| matches!(c, CsvCell::Int(_)));
             let numeric = cells
                 .iter()
                 .all(|c| matches!(c, CsvCell::Real(_) | CsvCell::Int(_)));
-            let col: Py<PyAny> = if numeric {
+            let col: Py<PyAny> = if ints && !cells.is_empty() {
+                let v: Vec<i64> = cells
+                    .iter()
+                    .map(|c| match c {
+                        CsvCell::Int(i) => *i,
+                        _ => 0,
+                    })
+                    .collect();
+                numpy::PyArray1::from_vec(py, v).into_any().unbind()
+            } else if numeric {
                 let v: Vec<f64> = cells
                     .iter()
                     .map(|c| match c {
@@ -367,39 +379,6 @@ pub(crate) fn tables_to_py(py: Python<'_>, output: &RunOutput) -> PyResult<Vec<P
         out.push((name.clone(), table.header.clone(), cols));
     }
     Ok(out)
-}
-
-/// _run(path, out=None, threads=None, force=False) -> (summary JSON, tables, folder)
-///
-/// Runs every analysis of the scenario and writes the result folder as `rotorvib run` does.
-#[pyfunction]
-#[pyo3(signature = (path, out=None, threads=None, force=false))]
-pub fn run_local(
-    py: Python<'_>,
-    path: PathBuf,
-    out: Option<PathBuf>,
-    threads: Option<usize>,
-    force: bool,
-) -> PyResult<RunResult> {
-    check_threads(threads)?;
-    let model = py.detach(|| load_model(&path))?;
-    let dest = Destination::new(&model, &path, out, force)?;
-    let folder = dest.dest.clone();
-    let output = run_watched(py, dest, move |_abandoned| {
-        let opts = RunOptions {
-            parallelism: if threads == Some(1) {
-                Parallelism::Sequential
-            } else {
-                Parallelism::Rayon
-            },
-        };
-        let pool = pool(threads)?;
-        pool.install(|| run_with_progress(&model, &opts, &|_| {}))
-            .map_err(|e| Failure::Run(format!("{}: {e}", model.file.display())))
-    })?;
-    let json = serde_json::to_string(&output.summary)
-        .map_err(|e| errors::plain("RunError", e.to_string()))?;
-    Ok((json, tables_to_py(py, &output)?, folder))
 }
 
 /// check(path) -> dict

@@ -51,9 +51,9 @@ def test_tables_are_the_csv_files(tmp_path):
         assert list(df.columns) == list(ref.columns)
         assert len(df) == len(ref)
         for col in df.columns:
-            if df[col].dtype == np.float64:
+            if df[col].dtype in (np.float64, np.int64):
                 # The CSV holds the shortest decimal that reads back to the same double.
-                assert np.array_equal(df[col].to_numpy(), ref[col].to_numpy(dtype=np.float64)), col
+                assert np.array_equal(df[col].to_numpy(), ref[col].to_numpy(dtype=df[col].dtype)), col
             else:
                 assert [v or "" for v in df[col]] == [str(v) for v in ref[col]], col
 
