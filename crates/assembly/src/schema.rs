@@ -29,6 +29,9 @@ pub struct ScenarioSpec {
     /// Vibration devices and occupants attached to the plant.
     #[serde(default)]
     pub devices: Vec<Spanned<DeviceSpec>>,
+    /// Force actuators for harmonic (active) control.
+    #[serde(default)]
+    pub actuators: Vec<Spanned<crate::model::ActuatorSpec>>,
     /// Named sets of treatment devices evaluated together (default: one set with every treatment).
     #[serde(default)]
     pub device_sets: Vec<Spanned<DeviceSetSpec>>,
@@ -438,6 +441,14 @@ pub struct AnalysisSpec {
     pub values: Option<Spanned<Vec<f64>>>,
     /// Robust tune: `rotor-speed` (default) or `parameter` (over a family plant's parameter).
     pub over: Option<Spanned<String>>,
+    /// Harmonic control: the actuators (default: all).
+    pub actuators: Option<Vec<Spanned<String>>>,
+    /// Harmonic control: the effort weight r of R_u = r·I, in J's unit per N² (default 0).
+    pub effort_weight: Option<Spanned<f64>>,
+    /// Harmonic control: the step gain β of the iterative update (default 1).
+    pub step_gain: Option<Spanned<f64>>,
+    /// Harmonic control: the steps of the iterative update (default 20).
+    pub iterations: Option<Spanned<i64>>,
 }
 
 /// One tuning variable: a device parameter with bounds.

@@ -22,6 +22,12 @@
 //!   a convex quadratic program with one disk constraint per actuator, by projected Newton ascent
 //!   on its Lagrange dual (see that method).
 //!
+//! Actuators ([`ActuatorLag`]) deliver the force H(jω)·u for a command u: ideal (H = 1), a
+//! first-order lag H = 1/(1 + jω/ω_c) or a second-order one H = ω_n²/(ω_n² − ω² + 2jζω_nω).
+//! The mechanical power of a force phasor F on a relative velocity V ([`actuator_power`]) is
+//! p(t) = Re(F e^{jωt}) Re(V e^{jωt}) = ½Re(F V̄) + ½Re(F V e^{2jωt}): its mean ½Re(F V̄) and its
+//! peak magnitude ½(|Re(F V̄)| + |F||V|), W.
+//!
 //! **Not here.** This crate knows nothing of plants, devices or files: T and z₀ arrive as complex
 //! matrices (rotorvib-assembly computes them from the closed loop). A periodic device makes the
 //! response real-linear in u (z depends on u and ū): such a T is not complex-linear and is not
@@ -74,6 +80,66 @@ pub enum ControlError {
         /// The last relative KKT residual.
         residual: f64,
     },
+}
+
+/// The dynamics from an actuator's force command to the force it delivers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ActuatorLag {
+    /// The delivered force equals the command.
+    Ideal,
+    /// H(jω) = 1/(1 + jω/ω_c).
+    FirstOrder {
+        /// Corner frequency ω_c, rad/s (> 0).
+        corner_rad_s: f64,
+    },
+    /// H(jω) = ω_n²/(ω_n² − ω² + 2jζω_nω).
+    SecondOrder {
+        /// Natural frequency ω_n, rad/s (> 0).
+        natural_rad_s: f64,
+        /// Damping ratio ζ (> 0).
+        damping_ratio: f64,
+    },
+}
+
+impl ActuatorLag {
+    /// H(jω): delivered force per unit command at ω (rad/s).
+    ///
+    /// ```
+    /// use rotorvib_control::ActuatorLag;
+    /// let h = ActuatorLag::FirstOrder { corner_rad_s: 10.0 }.gain(10.0);
+    /// assert!((h.norm() - 0.5f64.sqrt()).abs() < 1e-15); // −3 dB at the corner
+    /// ```
+    pub fn gain(&self, omega_rad_s: f64) -> c64 {
+        match *self {
+            ActuatorLag::Ideal => c64::new(1.0, 0.0),
+            ActuatorLag::FirstOrder { corner_rad_s } => {
+                c64::new(1.0, 0.0) / c64::new(1.0, omega_rad_s / corner_rad_s)
+            }
+            ActuatorLag::SecondOrder {
+                natural_rad_s: wn,
+                damping_ratio: z,
+            } => {
+                c64::new(wn * wn, 0.0)
+                    / c64::new(
+                        wn * wn - omega_rad_s * omega_rad_s,
+                        2.0 * z * wn * omega_rad_s,
+                    )
+            }
+        }
+    }
+}
+
+/// The mechanical power of the force phasor `force` (N) acting on the relative velocity phasor
+/// `velocity` (m/s): `(mean, peak)` = (½Re(F V̄), ½(|Re(F V̄)| + |F||V|)), W.
+///
+/// ```
+/// use faer::c64;
+/// let (mean, peak) = rotorvib_control::actuator_power(c64::new(2.0, 0.0), c64::new(0.0, 3.0));
+/// assert!(mean.abs() < 1e-15 && (peak - 3.0).abs() < 1e-15); // in quadrature: no mean power
+/// ```
+pub fn actuator_power(force: c64, velocity: c64) -> (f64, f64) {
+    let mean = 0.5 * (force * velocity.conj()).re;
+    (mean, mean.abs() + 0.5 * force.norm() * velocity.norm())
 }
 
 /// The value of the cost J(u) = zᴴWz + uᴴR_u u, split into its two terms.

@@ -137,13 +137,10 @@ pub(crate) fn loop_err(a: &Analysis, e: LoopError) -> RunError {
     }
 }
 
-/// W at ω: each sensor's weight times |hᵢ(ω)|², hᵢ its ISO 2631-1 weighting (1 where none).
-pub(crate) fn sensor_weights_at(
-    model: &Model,
-    omega_rad_s: f64,
-    a: &Analysis,
-) -> Result<SensorWeights, RunError> {
-    let weights: Vec<f64> = model
+/// The diagonal of W at ω: each sensor's weight times |hᵢ(ω)|², hᵢ its ISO 2631-1 weighting
+/// (1 where none).
+pub(crate) fn sensor_weight_diagonal(model: &Model, omega_rad_s: f64) -> Vec<f64> {
+    model
         .sensors
         .iter()
         .map(|s| {
@@ -151,10 +148,20 @@ pub(crate) fn sensor_weights_at(
                 * s.iso_weighting
                     .map_or(1.0, |w| w.filter().magnitude(omega_rad_s).powi(2))
         })
-        .collect();
-    SensorWeights::diagonal(&weights).map_err(|e| RunError::Objective {
-        analysis: a.name.clone(),
-        reason: e.to_string(),
+        .collect()
+}
+
+/// W at ω: each sensor's weight times |hᵢ(ω)|², hᵢ its ISO 2631-1 weighting (1 where none).
+pub(crate) fn sensor_weights_at(
+    model: &Model,
+    omega_rad_s: f64,
+    a: &Analysis,
+) -> Result<SensorWeights, RunError> {
+    SensorWeights::diagonal(&sensor_weight_diagonal(model, omega_rad_s)).map_err(|e| {
+        RunError::Objective {
+            analysis: a.name.clone(),
+            reason: e.to_string(),
+        }
     })
 }
 

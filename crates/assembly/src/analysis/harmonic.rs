@@ -463,6 +463,7 @@ pub(crate) fn validate(
         sensors: _,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     if spec.load_cases.is_empty() {
         d.at(

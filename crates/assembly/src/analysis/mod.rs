@@ -6,6 +6,7 @@
 //! registration here: a variant of [`AnalysisKind`], its entry in [`ANALYSIS_KINDS`] and its arm
 //! in the run dispatch.
 
+pub mod acsr;
 mod common;
 pub mod harmonic;
 pub mod modes;
@@ -15,6 +16,7 @@ pub mod stability;
 pub mod sweep;
 pub mod tune;
 
+pub(crate) use acsr::*;
 pub(crate) use common::*;
 pub(crate) use harmonic::*;
 pub(crate) use parameter::*;
@@ -68,6 +70,9 @@ pub enum AnalysisKind {
         /// The parameter values.
         values: Vec<f64>,
     },
+    /// Optimal harmonic control by force actuators (T-matrix method), alone and with each
+    /// device set.
+    HarmonicControl(ControlSpec),
 }
 
 /// A tuning study.
@@ -99,6 +104,7 @@ impl AnalysisKind {
             AnalysisKind::Rpm { .. } => "rpm",
             AnalysisKind::Modes { .. } => "modes",
             AnalysisKind::Parameter { .. } => "parameter",
+            AnalysisKind::HarmonicControl(_) => "harmonic_control",
         }
     }
 }
@@ -140,6 +146,7 @@ pub(crate) struct KindCx<'a> {
     pub(crate) sensors: &'a [Sensor],
     pub(crate) sets: &'a [DeviceSet],
     pub(crate) devices: &'a [ScenarioDevice],
+    pub(crate) actuators: &'a [crate::model::Actuator],
 }
 
 /// The registry of analysis kinds: the validator and `rotorvib list` read it.
@@ -152,6 +159,7 @@ pub const ANALYSIS_KINDS: &[AnalysisKindInfo] = &[
     sweep::KIND,
     stability::KIND,
     modes::KIND,
+    acsr::KIND,
 ];
 
 /// What an analysis's run may read and change: the model (a tuning writes its optimum into the
@@ -236,6 +244,11 @@ pub(crate) fn run_kind(
         AnalysisKind::Parameter { values } => {
             let (r, table) = parameter_study(model, a, built, values, &mut out.lines)?;
             summary.parameter = Some(r);
+            table
+        }
+        AnalysisKind::HarmonicControl(spec) => {
+            let (records, table) = harmonic_control(model, a, spec, frf, built, &mut out.lines)?;
+            summary.control = Some(records);
             table
         }
         AnalysisKind::Modes { .. } => {

@@ -194,6 +194,7 @@ pub(crate) fn validate(
         sensors: _,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     validate_modes(spec, a, name, structure, d)
 }

@@ -185,6 +185,7 @@ pub(crate) fn validate(
         sensors: _,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     let plant = spec.plant.get_ref();
     if plant.kind.get_ref() != "family" {

@@ -172,6 +172,7 @@ pub(crate) fn validate(
         sensors: _,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     let halfwidth = band_fraction(a, name, d);
     let samples = sample_count(a, name, d);

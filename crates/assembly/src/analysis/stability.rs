@@ -151,6 +151,7 @@ pub(crate) fn validate(
         sensors: _,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     Some(AnalysisKind::Stability)
 }

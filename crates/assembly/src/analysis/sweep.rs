@@ -290,6 +290,7 @@ pub(crate) fn validate(
         sensors,
         sets: _,
         devices: _,
+        actuators: _,
     } = *cx;
     let range = match &a.freq_hz {
         Some(r) => {

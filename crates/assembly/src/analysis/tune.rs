@@ -405,6 +405,7 @@ pub(crate) fn validate(
         sensors: _,
         sets,
         devices,
+        actuators: _,
     } = *cx;
     validate_tune(spec, a, name, loads, load_cases, sets, devices, d)
 }

@@ -16,6 +16,7 @@ pub(crate) fn validate_analyses(
     sensors: &[Sensor],
     sets: &[DeviceSet],
     devices: &[ScenarioDevice],
+    actuators: &[Actuator],
     d: &mut Diagnostics,
 ) -> Vec<Analysis> {
     let mut out = Vec::new();
@@ -83,6 +84,7 @@ pub(crate) fn validate_analyses(
                     sensors,
                     sets,
                     devices,
+                    actuators,
                 };
                 (k.validate)(&cx, a, name, d)
             }

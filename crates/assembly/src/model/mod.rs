@@ -17,10 +17,13 @@ use thiserror::Error;
 use toml::Spanned;
 
 pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec};
+mod actuators;
 mod analyses;
 mod devices;
 mod loads;
 use crate::plant::*;
+use actuators::*;
+pub use actuators::{Actuator, ActuatorSpec};
 use analyses::*;
 use devices::*;
 use loads::*;
@@ -162,6 +165,8 @@ pub struct Model {
     pub devices: Vec<ScenarioDevice>,
     /// Device sets.
     pub device_sets: Vec<DeviceSet>,
+    /// Force actuators for harmonic control.
+    pub actuators: Vec<Actuator>,
     /// Analyses, in file order.
     pub analyses: Vec<Analysis>,
     /// The diagonal parameter cost R of the objective (empty: R = 0).
@@ -237,6 +242,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
     let sensors = validate_sensors(&spec, &built.channels, &built.axes, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
     let device_sets = validate_device_sets(&spec, &devices, &mut d);
+    let actuators = validate_actuators(&spec, &built.channels, &mut d);
     let parameter_costs = validate_parameter_costs(&spec, &devices, &mut d);
     let analyses = validate_analyses(
         &spec,
@@ -246,6 +252,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         &sensors,
         &device_sets,
         &devices,
+        &actuators,
         &mut d,
     );
     let (Some(plant), true) = (built.plant, d.is_empty()) else {
@@ -266,6 +273,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         sensors,
         devices,
         device_sets,
+        actuators,
         analyses,
         parameter_costs,
         flight_states: built.flight_states,

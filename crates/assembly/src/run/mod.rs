@@ -102,6 +102,9 @@ pub struct AnalysisSummary {
     /// Parameter: J and PI over the family's parameter.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub parameter: Option<Vec<ParameterRecord>>,
+    /// Harmonic control: one record per load case and configuration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control: Option<Vec<crate::analysis::acsr::ControlRecord>>,
 }
 
 /// A finished run: the summary and one table per analysis (file name, table).
@@ -216,6 +219,7 @@ pub fn run_with_progress(
             rpm: None,
             modes: None,
             parameter: None,
+            control: None,
         };
         let table = run_kind(
             &mut RunCx {
