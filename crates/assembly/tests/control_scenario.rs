@@ -252,3 +252,20 @@ fn bad_actuators_are_reported_with_their_place() {
         assert!(e.contains(needle), "missing '{needle}' in:\n{e}");
     }
 }
+
+#[test]
+fn a_set_with_a_periodic_device_is_refused_with_the_reason() {
+    let mut s = scenario(
+        &[("base", vec![("m1.fx", w0())])],
+        None,
+        &control_analysis(),
+    );
+    s += "[[devices]]\nname = \"aniso\"\npreset = \"anisotropic-mva\"\nterminals = [{ motion = \"m1.ax\", force = \"m1.fx\" }, { motion = \"m2.ax\", force = \"m2.fx\" }]\nparams = { mass_kg = 1.0, stiffness_x_n_per_m = 1.0e4, stiffness_y_n_per_m = 1.2e4, damping_x_n_s_per_m = 1.0, damping_y_n_s_per_m = 1.0 }\n[[device_sets]]\nname = \"p\"\ndevices = [\"aniso\"]\n";
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/scenarios/control.toml");
+    let e = load_scenario(&p, &s).unwrap_err().to_string();
+    assert!(
+        e.contains("device set 'p' holds the periodic device 'aniso': the response is then real-linear in the actuator forces"),
+        "{e}"
+    );
+}

@@ -120,7 +120,17 @@ pub(crate) fn validate_analyses(
                 _ => device_sets.clone(),
             };
             for si in used {
-                if let Some(&pi) = sets[si].members.iter().find(|&&i| devices[i].periodic) {
+                if let Some(&pi) = sets[si].members.iter().find(|&&i| devices[i].periodic)
+                    && matches!(kind, AnalysisKind::HarmonicControl(_))
+                {
+                    d.at(
+                        &a.kind.span(),
+                        format!(
+                            "analysis '{name}': device set '{}' holds the periodic device '{}': the response is then real-linear in the actuator forces (it couples u and its conjugate), so T is not a complex matrix and the T-matrix optimum does not apply (give this analysis device_sets without it)",
+                            sets[si].name, devices[pi].recipe.name
+                        ),
+                    );
+                } else if let Some(&pi) = sets[si].members.iter().find(|&&i| devices[i].periodic) {
                     d.at(
                         &a.kind.span(),
                         format!(
