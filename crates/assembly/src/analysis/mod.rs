@@ -6,6 +6,7 @@
 //! registration here: a variant of [`AnalysisKind`], its entry in [`ANALYSIS_KINDS`] and its arm
 //! in the run dispatch.
 
+pub mod acsr;
 mod common;
 pub mod harmonic;
 pub mod modes;
@@ -16,6 +17,7 @@ pub mod study;
 pub mod sweep;
 pub mod tune;
 
+pub(crate) use acsr::*;
 pub(crate) use common::*;
 pub(crate) use harmonic::*;
 pub(crate) use parameter::*;
@@ -72,6 +74,9 @@ pub enum AnalysisKind {
     },
     /// A design study: samples of scenario quantities, a harmonic or tune analysis on each.
     Study(crate::model::study::StudySpec),
+    /// Optimal harmonic control by force actuators (T-matrix method), alone and with each
+    /// device set.
+    HarmonicControl(ControlSpec),
 }
 
 /// A tuning study.
@@ -104,6 +109,7 @@ impl AnalysisKind {
             AnalysisKind::Modes { .. } => "modes",
             AnalysisKind::Parameter { .. } => "parameter",
             AnalysisKind::Study(_) => "study",
+            AnalysisKind::HarmonicControl(_) => "harmonic_control",
         }
     }
 }
@@ -145,6 +151,7 @@ pub(crate) struct KindCx<'a> {
     pub(crate) sensors: &'a [Sensor],
     pub(crate) sets: &'a [DeviceSet],
     pub(crate) devices: &'a [ScenarioDevice],
+    pub(crate) actuators: &'a [crate::model::Actuator],
 }
 
 /// The registry of analysis kinds: the validator and `rotorvib list` read it.
@@ -158,6 +165,7 @@ pub const ANALYSIS_KINDS: &[AnalysisKindInfo] = &[
     stability::KIND,
     modes::KIND,
     study::KIND,
+    acsr::KIND,
 ];
 
 /// What an analysis's run may read and change: the model (a tuning writes its optimum into the
@@ -234,6 +242,11 @@ pub(crate) fn run_kind(
         AnalysisKind::Parameter { values } => {
             let (r, table) = parameter_study(model, a, built, values, &mut out.lines)?;
             summary.parameter = Some(r);
+            table
+        }
+        AnalysisKind::HarmonicControl(spec) => {
+            let (records, table) = harmonic_control(model, a, spec, frf, built, &mut out.lines)?;
+            summary.control = Some(records);
             table
         }
         AnalysisKind::Modes { .. } => {

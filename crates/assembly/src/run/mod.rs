@@ -171,6 +171,9 @@ pub struct AnalysisSummary {
     /// Study: its header, the statistics of its rows and the histogram.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub study: Option<crate::analysis::study::StudySummary>,
+    /// Harmonic control: one record per load case and configuration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control: Option<Vec<crate::analysis::acsr::ControlRecord>>,
 }
 
 /// A finished run: the summary and one table per analysis (file name, table).
@@ -326,6 +329,7 @@ pub fn run_with_studies(
             modes: None,
             parameter: None,
             study: None,
+            control: None,
         };
         let table = run_kind(
             &mut RunCx {
