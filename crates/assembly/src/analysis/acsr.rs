@@ -299,7 +299,7 @@ pub(crate) fn harmonic_control(
     built: &mut Built,
     lines: &mut Vec<String>,
 ) -> Result<(Vec<ControlRecord>, CsvTable), RunError> {
-    let obj = |reason: String| RunError::Objective {
+    let obj = |reason: String| RunError::Control {
         analysis: a.name.clone(),
         reason,
     };
@@ -371,7 +371,7 @@ pub(crate) fn harmonic_control(
         let sensor_j = |index: &PerformanceIndex, z: &[c64]| -> Result<(f64, f64), RunError> {
             let v = index
                 .evaluate_flat(z, &[])
-                .map_err(|e| obj(e.to_string()))?;
+                .map_err(|e| objective_err(a, e))?;
             Ok((v.sensor_part, v.j0))
         };
         for case in &cases {
@@ -380,10 +380,11 @@ pub(crate) fn harmonic_control(
             let b = blocks(model, &acts, &case.l, &refs, &w, om).map_err(|e| loop_err(a, e))?;
             let gcost = parameter_cost(
                 model,
+                a,
                 &c.treatments,
                 |i| Some(built.parameters(i)),
                 |_, _| false,
-            );
+            )?;
             let (j_pass_sensor, j0) = sensor_j(&index, &b.z0)?;
             let j_passive = j_pass_sensor + gcost;
             let mut j_terms = vec!["y^H W y"];
@@ -493,10 +494,11 @@ pub(crate) fn harmonic_control(
                         let w2 = sensor_weight_diagonal(model, om2);
                         let gcost2 = parameter_cost(
                             model,
+                            a,
                             &c.treatments,
                             |i| Some(built.parameters(i)),
                             |_, _| false,
-                        );
+                        )?;
                         let p2 = ControlProblem::new(b2.t.clone(), b2.z0.clone(), w2, r_u.clone())
                             .map_err(|e| obj(format!("control problem: {e}")))?;
                         let (jp, j02) = sensor_j(&index2, &b2.z0)?;
@@ -671,7 +673,7 @@ fn iteration_record(
         .evaluate_flat(&z, &[])
         .map_err(|e| RunError::Objective {
             analysis: "harmonic_control".into(),
-            reason: e.to_string(),
+            source: Box::new(e),
         })?;
     let j = v.sensor_part + gcost + p.cost(&it.u).effort;
     Ok(IterationRecord {

@@ -202,6 +202,24 @@ pub(crate) fn parameter_term(
     (costs, g)
 }
 
+/// gᴴRg of the treatments `members` (the `[objective]` parameter costs, skipping those `skip`
+/// marks), evaluated by rotorvib-objective's [`ParameterWeights`]; 0 where no cost applies.
+pub(crate) fn parameter_cost(
+    model: &Model,
+    a: &Analysis,
+    members: &[usize],
+    device: impl Fn(usize) -> Option<Vec<rotorvib_devices::Parameter>>,
+    skip: impl Fn(usize, &str) -> bool,
+) -> Result<f64, RunError> {
+    let (costs, g) = parameter_term(model, members, device, skip);
+    if costs.is_empty() {
+        return Ok(0.0);
+    }
+    rotorvib_objective::ParameterWeights::diagonal(&costs)
+        .and_then(|r| r.quadratic_form(&g))
+        .map_err(|source| objective_err(a, source))
+}
+
 /// J, J₀ and PI of one configuration at one load case (rotorvib-objective's
 /// [`performance_index`]): `z0` the sensors' nominal phasors, `z` those with the configuration's
 /// devices, W the sensor weights at the load frequency and the configuration's parameter term.

@@ -331,7 +331,7 @@ impl StudyPlan {
         threads: usize,
     ) -> Result<Vec<StudyRow>, RunError> {
         if range.start > range.end || range.end > self.spec.samples || threads == 0 {
-            return Err(RunError::Objective {
+            return Err(RunError::Study {
                 analysis: self.name.clone(),
                 reason: format!(
                     "samples {}..{} on {threads} threads: the study has samples 0..{} and needs at least one thread",
@@ -342,7 +342,7 @@ impl StudyPlan {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| RunError::Objective {
+            .map_err(|e| RunError::Study {
                 analysis: self.name.clone(),
                 reason: format!("cannot start {threads} worker threads: {e}"),
             })?;
@@ -365,7 +365,7 @@ impl StudyPlan {
             .zip(values)
             .map(|(v, x)| format!("{} = {x}", v.name))
             .collect();
-        RunError::Objective {
+        RunError::Study {
             analysis: self.name.clone(),
             reason: format!("sample {i} ({}): {e}", drawn.join(", ")),
         }
@@ -438,7 +438,7 @@ impl StudyPlan {
                 );
             }
             let sys = crate::structure::assemble_components(s, comps).map_err(|e| fail(&e))?;
-            let mm = crate::structure::export_system(s, &sys).map_err(|e| fail(&e))?;
+            let mm = crate::structure::export_system(s, &sys, &[]).map_err(|e| fail(&e))?;
             model.plant = mm.state_space;
             rebuilt = prepare(&model).map_err(|e| fail(&e))?;
             &rebuilt
@@ -654,7 +654,7 @@ pub(crate) fn plan_at(
     a: &Analysis,
     spec: &StudySpec,
 ) -> Result<StudyPlan, RunError> {
-    let err = |reason: String| RunError::Objective {
+    let err = |reason: String| RunError::Study {
         analysis: a.name.clone(),
         reason,
     };
@@ -666,7 +666,7 @@ pub(crate) fn plan_at(
 /// [`plan_at`] on one thread: the untouched components' reductions, the nominal plant (rebuilt
 /// from the structure where the plant is the structure alone) and its preparation.
 fn plan_one_thread(model: &Model, a: &Analysis, spec: &StudySpec) -> Result<StudyPlan, RunError> {
-    let err = |reason: String| RunError::Objective {
+    let err = |reason: String| RunError::Study {
         analysis: a.name.clone(),
         reason,
     };
@@ -789,7 +789,7 @@ fn plan_one_thread(model: &Model, a: &Analysis, spec: &StudySpec) -> Result<Stud
             // The nominal plant, rebuilt here on one thread like every sample's.
             let sys = crate::structure::assemble_components(s, reduced.clone())
                 .map_err(|e| err(e.to_string()))?;
-            working.plant = crate::structure::export_system(s, &sys)
+            working.plant = crate::structure::export_system(s, &sys, &[])
                 .map_err(|e| err(e.to_string()))?
                 .state_space;
             let reduced: Vec<Option<rotorvib_cms::Component>> = reduced
@@ -836,7 +836,7 @@ pub fn study_plan(model: &Model, analysis: &str) -> Result<StudyPlan, RunError> 
         .analyses
         .iter()
         .position(|a| a.name == analysis && matches!(a.kind, AnalysisKind::Study(_)))
-        .ok_or_else(|| RunError::Objective {
+        .ok_or_else(|| RunError::Study {
             analysis: analysis.to_string(),
             reason: format!(
                 "the scenario has no study analysis named '{analysis}' (its studies: {})",
@@ -965,7 +965,7 @@ pub fn finish_study(
     name: &str,
     rows: &[StudyRow],
 ) -> Result<(StudySummary, CsvTable), RunError> {
-    let err = |reason: String| RunError::Objective {
+    let err = |reason: String| RunError::Study {
         analysis: name.to_string(),
         reason,
     };

@@ -97,6 +97,23 @@ pub enum RunError {
         /// The cause.
         source: Box<crate::family::FamilyError>,
     },
+    /// A study cannot draw, run or summarise its samples (the reason names the sample and its
+    /// drawn values where one failed).
+    #[error("analysis '{analysis}': {reason}")]
+    Study {
+        /// The study analysis.
+        analysis: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A harmonic-control analysis cannot be set up or solved (the reason names the actuators).
+    #[error("analysis '{analysis}': {reason}")]
+    Control {
+        /// The analysis.
+        analysis: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A sweep's `normalize_by` channel is exactly zero at a frequency, so the ratios to it do
     /// not exist.
     #[error(

@@ -737,15 +737,20 @@ pub fn export_structure(
         return Err(missing("the plant needs at least one [[forces]] entry"));
     }
     let sys = build_system(model, Reduction::AsSpecified)?;
-    export_system(model, &sys)
+    export_system(model, &sys, error_freq_hz)
 }
 
 /// The modal state space of an assembled `sys` of `model` (see [`export_structure`]), with the
-/// model's sensors, forces, damping and cutoff.
+/// model's sensors, forces, damping and cutoff, and the truncation error at each of
+/// `error_freq_hz` (Hz; none for an empty slice).
 ///
 /// # Errors
 /// As [`export_structure`].
-pub fn export_system(model: &StructureModel, sys: &System) -> Result<ModalModel, StructureError> {
+pub fn export_system(
+    model: &StructureModel,
+    sys: &System,
+    error_freq_hz: &[f64],
+) -> Result<ModalModel, StructureError> {
     let missing = |what: &str| StructureError::Missing {
         file: model.file.clone(),
         what: what.to_string(),
