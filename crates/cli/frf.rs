@@ -4,13 +4,17 @@ use crate::output::AtomicFile;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use faer::Mat;
-use rotorvib_io::{CsvWriter, Matrix, read_matrix_market};
+use rayon::prelude::*;
+use rotorvib_io::{CsvCellText, CsvWriter, Matrix, read_matrix_market};
 use rotorvib_ss::{
     Channel, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, Parallelism, Quantity, SsError,
     StateSpace,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Frequencies per block of CSV rows formatted on one thread.
+const CSV_BLOCK: usize = 64;
 
 /// Arguments of `rotorvib frf`.
 #[derive(Debug, Args)]
@@ -315,22 +319,23 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     let frf = FrequencyResponse::prepare(&sys, &path_choice.with_band(&omegas))?;
     let t_prep = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let grid = if threads == 1 {
-        frf.sweep(&omegas, Parallelism::Sequential)?
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the thread pool")?;
+    let par = if threads == 1 {
+        Parallelism::Sequential
     } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .context("cannot start the thread pool")?;
-        pool.install(|| frf.sweep(&omegas, Parallelism::Rayon))?
+        Parallelism::Rayon
     };
+    let grid = pool.install(|| frf.sweep(&omegas, par))?;
     let t_sweep = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
     if npy {
         write_npy(&args.out, &omega_path(&args.out), &grid)?;
     } else {
-        write_csv(&args.out, &sys, &grid)?;
+        pool.install(|| write_csv(&args.out, &sys, &grid))?;
     }
     let t_write = t2.elapsed().as_secs_f64();
     report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
@@ -366,17 +371,43 @@ fn write_csv(path: &Path, sys: &StateSpace, grid: &FrfGrid) -> Result<()> {
             ["omega_rad_s", "output", "input", "re", "im"],
         )
         .map_err(err)?;
-        for (k, &om) in grid.omegas_rad_s().iter().enumerate() {
-            for (i, out) in sys.outputs().iter().enumerate() {
-                for (j, inp) in sys.inputs().iter().enumerate() {
-                    let g = grid.get(k, i, j);
-                    w.real(om).map_err(err)?;
-                    w.text(&out.name);
-                    w.text(&inp.name);
-                    w.real(g.re).map_err(err)?;
-                    w.real(g.im).map_err(err)?;
-                    w.end_row().map_err(err)?;
-                }
+        // Blocks of CSV_BLOCK frequencies are formatted in parallel, a wave of them at a time
+        // (bounded memory), and written in order.
+        let f = grid.omegas_rad_s().len();
+        let wave = CSV_BLOCK * rayon::current_num_threads().max(1) * 2;
+        let mut blocks: Vec<rotorvib_io::CsvRows> = Vec::new();
+        // Every name is spelled once, every frequency once for its p·m rows.
+        let names = |chs: &[rotorvib_ss::Channel]| -> Vec<CsvCellText> {
+            chs.iter().map(|c| CsvCellText::text(&c.name)).collect()
+        };
+        let (outs, inps) = (names(sys.outputs()), names(sys.inputs()));
+        for start in (0..f).step_by(wave) {
+            let ks: Vec<usize> = (start..(start + wave).min(f)).step_by(CSV_BLOCK).collect();
+            blocks.resize_with(ks.len(), || w.block());
+            blocks
+                .par_iter_mut()
+                .zip(ks.par_iter())
+                .try_for_each(|(block, &k0)| -> std::io::Result<()> {
+                    block.clear();
+                    for k in k0..(k0 + CSV_BLOCK).min(f) {
+                        let om = CsvCellText::real(grid.omegas_rad_s()[k])?;
+                        for (i, out) in outs.iter().enumerate() {
+                            for (j, inp) in inps.iter().enumerate() {
+                                let g = grid.get(k, i, j);
+                                block.cell(&om);
+                                block.cell(out);
+                                block.cell(inp);
+                                block.real(g.re)?;
+                                block.real(g.im)?;
+                                block.end_row()?;
+                            }
+                        }
+                    }
+                    Ok(())
+                })
+                .map_err(err)?;
+            for block in &blocks[..ks.len()] {
+                w.append(block).map_err(err)?;
             }
         }
         w.finish().map_err(err)?;

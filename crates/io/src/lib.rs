@@ -78,7 +78,7 @@ pub use op4::{
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
 pub use sparse::{csc_from_triplets, read_sparse_real};
-pub use table::{CsvCell, CsvTable, CsvWriter, write_csv};
+pub use table::{CsvCell, CsvCellText, CsvRows, CsvTable, CsvWriter, write_csv};
 pub use text::{read_bytes, read_text, text_from_bytes};
 pub use uff::{
     FunctionType, Uff58Axis, Uff58Record, UffDirection, format_uff58, parse_uff58, read_uff58,

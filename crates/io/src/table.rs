@@ -145,12 +145,138 @@ impl<W: std::io::Write> CsvWriter<W> {
         Ok(())
     }
 
+    /// An empty block of rows with this writer's columns, to be formatted elsewhere (on another
+    /// thread) and then written by [`CsvWriter::append`].
+    pub fn block(&self) -> CsvRows {
+        CsvRows {
+            text: String::new(),
+            cells: 0,
+            columns: self.columns,
+        }
+    }
+
+    /// Writes a block of complete rows made by [`CsvWriter::block`].
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a block of another table or with an unfinished
+    /// row; the I/O error of the write.
+    pub fn append(&mut self, block: &CsvRows) -> std::io::Result<()> {
+        if block.columns != self.columns || block.cells != 0 {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "a block of rows does not match the table or ends in an unfinished row",
+            ));
+        }
+        self.out.write_all(block.text.as_bytes())
+    }
+
     /// Flushes and returns the destination.
     ///
     /// # Errors
     /// The I/O error of the flush.
     pub fn finish(self) -> std::io::Result<W> {
         self.out.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+/// Rows of a [`CsvWriter`]'s table formatted in memory, cell by cell as the writer does: large
+/// tables are formatted in blocks in parallel and written in order.
+#[derive(Debug, Clone)]
+pub struct CsvRows {
+    text: String,
+    cells: usize,
+    columns: usize,
+}
+
+/// One CSV cell in its final spelling, for [`CsvRows::cell`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CsvCellText(String);
+
+impl CsvCellText {
+    /// A text cell (quoted when needed).
+    pub fn text(s: &str) -> Self {
+        let mut t = String::new();
+        quote(&mut t, s);
+        CsvCellText(t)
+    }
+
+    /// A real cell.
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
+    pub fn real(v: f64) -> std::io::Result<Self> {
+        if !v.is_finite() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("the non-finite value {v} has no CSV spelling"),
+            ));
+        }
+        let mut t = String::new();
+        fmt_real(&mut t, v);
+        Ok(CsvCellText(t))
+    }
+}
+
+impl CsvRows {
+    fn sep(&mut self) {
+        if self.cells > 0 {
+            self.text.push(',');
+        }
+        self.cells += 1;
+    }
+
+    /// A text cell (quoted when needed).
+    pub fn text(&mut self, s: &str) {
+        self.sep();
+        quote(&mut self.text, s);
+    }
+
+    /// A real cell.
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
+    pub fn real(&mut self, v: f64) -> std::io::Result<()> {
+        if !v.is_finite() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("the non-finite value {v} has no CSV spelling"),
+            ));
+        }
+        self.sep();
+        fmt_real(&mut self.text, v);
+        Ok(())
+    }
+
+    /// Ends the row.
+    ///
+    /// # Errors
+    /// [`std::io::ErrorKind::InvalidData`] for a row whose length differs from the header's.
+    pub fn end_row(&mut self) -> std::io::Result<()> {
+        if self.cells != self.columns {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "a row has {} cells but the header has {} columns",
+                    self.cells, self.columns
+                ),
+            ));
+        }
+        self.text.push('\n');
+        self.cells = 0;
+        Ok(())
+    }
+
+    /// A cell formatted once by [`CsvCellText::text`] or [`CsvCellText::real`] (a frequency or a
+    /// channel name repeated on many rows).
+    pub fn cell(&mut self, c: &CsvCellText) {
+        self.sep();
+        self.text.push_str(&c.0);
+    }
+
+    /// Empties the block (keeping its memory) for the next rows.
+    pub fn clear(&mut self) {
+        self.text.clear();
+        self.cells = 0;
     }
 }
 

@@ -126,3 +126,57 @@ fn every_plant_kind_meets_1e8_of_the_channel_peak() {
         );
     }
 }
+
+/// An input and an output on unconnected parts of a free-free model have no transfer at all:
+/// every kernel returns exactly `D` there (the dense LU keeps that zero; the others would return
+/// rounding noise of the size of the neighbouring channels), and the channels with a response
+/// keep the 1e-8 promise.
+#[test]
+fn unconnected_parts_give_exact_zeros_on_every_kernel() {
+    let sys = mck(&MckSpec {
+        dofs: 60,
+        n_inputs: 3,
+        n_outputs: 6,
+        rigid_modes: 3,
+        outputs: OutputKind::Mixed,
+        seed: 11,
+    })
+    .unwrap();
+    let w = log_grid(0.5, 150.0, 24);
+    let refs: Vec<Mat<c64>> = w.iter().map(|&om| reference(&sys, om)).collect();
+    let (p, m) = (sys.n_outputs(), sys.n_inputs());
+    let zero: Vec<(usize, usize)> = (0..p)
+        .flat_map(|i| (0..m).map(move |j| (i, j)))
+        .filter(|&(i, j)| {
+            refs.iter()
+                .all(|r| r[(i, j)] == c64::new(sys.d()[(i, j)], 0.0))
+        })
+        .collect();
+    assert!(
+        !zero.is_empty() && zero.len() < p * m,
+        "the plant must have both kinds of channel ({} of {} without response)",
+        zero.len(),
+        p * m
+    );
+    for path in [
+        None,
+        Some(FrfPath::Eigen),
+        Some(FrfPath::BlockDiagonal),
+        Some(FrfPath::Hessenberg),
+    ] {
+        let opts = path
+            .map_or_else(FrfOptions::auto, FrfOptions::forced)
+            .with_band(&w);
+        let frf = FrequencyResponse::prepare(&sys, &opts).unwrap();
+        let g = frf.sweep(&w, Parallelism::Rayon).unwrap();
+        for k in 0..w.len() {
+            for &(i, j) in &zero {
+                assert_eq!(g.get(k, i, j), c64::new(sys.d()[(i, j)], 0.0), "{path:?}");
+            }
+            let single = frf.eval(w[k]).unwrap();
+            for &(i, j) in &zero {
+                assert_eq!(single[(i, j)], c64::new(sys.d()[(i, j)], 0.0), "{path:?}");
+            }
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! The block-diagonal path: eigenvectors for the well-conditioned eigenvalues and one dense block
 //! for the ill-conditioned ones (rigid-body Jordan blocks, near-defective clusters).
 
-use super::eigen::real_evd;
+use super::eigen::{RealEvd, real_evd};
 use super::linalg::{frob, inv_norm1_estimate, mat_mul, norm1, small_inverse};
 use super::modal::{Block, BlockModel};
 use crate::{SsError, StateSpace};
@@ -37,12 +37,27 @@ const MAX_CLUSTER: usize = 64;
 ///
 /// Returns `None` (and the reason) when the cluster is empty or too large, when `T` is poorly
 /// conditioned, or when the decoupling residual `(T⁻¹ A S)_{top}` is not negligible.
-pub(super) fn block_diagonal(sys: &StateSpace) -> Result<Result<BlockDiagonal, String>, SsError> {
+///
+/// `evd` is the real eigendecomposition of `sys.a()` with both eigenvector matrices; it is
+/// computed here when it lacks the left ones.
+pub(super) fn block_diagonal(
+    sys: &StateSpace,
+    evd: &RealEvd,
+) -> Result<Result<BlockDiagonal, String>, SsError> {
     let a = sys.a().as_ref();
     let n = a.nrows();
-    let evd = real_evd(a, true, true)?;
-    let (re, im) = (evd.re, evd.im);
-    let (ur, ul) = (evd.right.expect("asked for"), evd.left.expect("asked for"));
+    let own;
+    let evd = if evd.right.is_some() && evd.left.is_some() {
+        evd
+    } else {
+        own = real_evd(a, true, true)?;
+        &own
+    };
+    let (re, im) = (&evd.re, &evd.im);
+    let (ur, ul) = (
+        evd.right.as_ref().expect("asked for"),
+        evd.left.as_ref().expect("asked for"),
+    );
     // Walk the eigenvalue blocks, classify each by its condition number.
     let mut good: Vec<(usize, usize)> = Vec::new();
     let mut bad: Vec<(usize, usize)> = Vec::new();

@@ -70,6 +70,27 @@ pub(super) struct Refined {
     pub(super) floor: Option<Vec<Mat<c64>>>,
 }
 
+impl Refined {
+    /// The structurally zero channels (`zeros`, output-major) set to their exact value `D`,
+    /// with no correction and no floor: they take no part in the check.
+    pub(super) fn mask(&mut self, zeros: &[bool], d: &Mat<f64>) {
+        let each = |g: &mut Mat<c64>, value: bool| {
+            let m = g.ncols();
+            for (idx, _) in zeros.iter().enumerate().filter(|(_, z)| **z) {
+                let (i, j) = (idx / m, idx % m);
+                g[(i, j)] = c64::new(if value { d[(i, j)] } else { 0.0 }, 0.0);
+            }
+        };
+        self.g.iter_mut().for_each(|g| each(g, true));
+        for step in &mut self.steps {
+            step.iter_mut().for_each(|g| each(g, false));
+        }
+        if let Some(f) = &mut self.floor {
+            f.iter_mut().for_each(|g| each(g, false));
+        }
+    }
+}
+
 impl Refiner {
     /// The refiner restricted to the inputs `inputs` (the basis and `A` are shared facts).
     pub(super) fn restricted(&self, inputs: &[usize]) -> Refiner {

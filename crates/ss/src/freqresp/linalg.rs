@@ -46,6 +46,20 @@ pub(super) fn inv_norm1_estimate(lu: &faer::linalg::solvers::PartialPivLu<f64>, 
     est.max(alt)
 }
 
+/// Whether `A` is singular to working precision (reciprocal 1-norm condition below 10⁻¹⁰, from
+/// one LU: a few per cent of an eigendecomposition). A singular `A` has an eigenvalue at 0, and
+/// on a plant in physical coordinates that is a rigid-body mode, a Jordan block: a hint of what
+/// to compute, never a verdict on the kernel.
+pub(super) fn singular_hint(a: MatRef<'_, f64>) -> bool {
+    let n = a.nrows();
+    if n == 0 {
+        return false;
+    }
+    let lu = a.partial_piv_lu();
+    let kappa = norm1(a) * inv_norm1_estimate(&lu, n);
+    !(kappa.is_finite() && kappa < 1e10)
+}
+
 pub(super) fn norm1(a: MatRef<'_, f64>) -> f64 {
     (0..a.ncols())
         .map(|j| (0..a.nrows()).map(|i| a[(i, j)].abs()).sum::<f64>())

@@ -27,6 +27,17 @@
 //! same refinement step, reusing the kernel's factorisation; otherwise the Hessenberg kernel is
 //! taken. The [`PrepReport`] carries the measured error and the check frequencies.
 //!
+//! **Channels without a response.** When no chain of nonzero entries of `A` leads from an input
+//! to an output (the two sit on unconnected parts of a free-free structure), `G_ij ≡ D_ij`
+//! exactly (`structure`). Every kernel writes those channels exactly, as a dense LU would, and
+//! the check leaves them out: the rounding noise the eigen and Hessenberg bases leave there,
+//! about 10⁻¹³ of the neighbouring channels, has no peak of its own to be measured against and
+//! would otherwise refuse kernels that are accurate on every channel with a response.
+//!
+//! The left eigenvectors (for the block-diagonal kernel) are computed with the right ones, from
+//! the same Schur form, when `A` is singular to working precision (rigid-body modes), so that a
+//! free-free plant costs one eigendecomposition.
+//!
 //! For the block kernels a whole sweep is a matrix product: every 2×2 block contributes
 //! `(s P_k + Q_k)/((s − λ_k)(s − λ̄_k))` with real residues `P_k = L_k R_k`,
 //! `Q_k = L_k adj₀(A_k) R_k`, so `G(s_f) − D = Σ_t c_t(s_f) Res_t` is an F×n coefficient matrix
@@ -43,6 +54,7 @@ mod eigen;
 mod hessenberg;
 mod linalg;
 mod modal;
+mod structure;
 
 pub(crate) use eigen::real_eigen_values;
 
@@ -54,10 +66,11 @@ use eigen::{eigen_kernel, real_evd};
 use faer::prelude::*;
 use faer::{Mat, MatMut, MatRef, c64};
 use hessenberg::{HessModel, HessScratch, hessenberg};
-use linalg::{balance, mat_mul};
+use linalg::{balance, mat_mul, singular_hint};
 use modal::{BlockModel, block_poles, detect_blocks};
 use rayon::prelude::*;
 use std::time::Instant;
+use structure::structural_zeros;
 
 /// Relative distance to a pole below which a frequency counts as lying on it.
 pub const POLE_TOLERANCE: f64 = 1e-10;
@@ -293,6 +306,9 @@ pub struct FrequencyResponse {
     report: PrepReport,
     /// Refinement of the frequencies below the bound, rad/s (see [`AccuracyCheck`]).
     repair: Option<(Refiner, f64)>,
+    /// Output-major p×m: channels that are identically `D` by the plant's structure (no chain
+    /// of nonzeros of `A` from the input to the output), written exactly.
+    zero_channels: Vec<bool>,
 }
 
 /// The response of a sweep: `F` frequencies × `p` outputs × `m` inputs.
@@ -369,6 +385,7 @@ fn run_check(
     d: &Mat<f64>,
     omegas: &[f64],
     tol: f64,
+    zeros: &[bool],
 ) -> Verdict {
     let mut check = AccuracyCheck {
         path,
@@ -387,7 +404,8 @@ fn run_check(
             errors: vec![0.0; omegas.len()],
         };
     }
-    let r = refiner.refine(kernel, d, omegas, 1, true);
+    let mut r = refiner.refine(kernel, d, omegas, 1, true);
+    r.mask(zeros, d);
     let peaks = channel_peaks(&r.g);
     let floors = r.floor.as_ref().map(|f| channel_max(f));
     let (raw, excess) = relative_errors(&r.steps[0], &peaks, floors.as_ref());
@@ -414,7 +432,13 @@ fn run_check(
 /// For a kernel that failed its check at some frequencies: the bound below which the sweep
 /// refines (the geometric midpoint between the highest flagged check frequency and the next
 /// one, or infinity), and the error left after that repair at the flagged frequencies.
-fn plan_repair(kernel: &Kernel, refiner: &Refiner, d: &Mat<f64>, v: &Verdict) -> (f64, f64) {
+fn plan_repair(
+    kernel: &Kernel,
+    refiner: &Refiner,
+    d: &Mat<f64>,
+    v: &Verdict,
+    zeros: &[bool],
+) -> (f64, f64) {
     let w = &v.check.omegas_rad_s;
     let flagged: Vec<usize> = (0..w.len())
         .filter(|&k| v.errors[k] > v.check.tolerance)
@@ -428,9 +452,11 @@ fn plan_repair(kernel: &Kernel, refiner: &Refiner, d: &Mat<f64>, v: &Verdict) ->
         f64::INFINITY
     };
     let fw: Vec<f64> = flagged.iter().map(|&k| w[k]).collect();
-    let r = refiner.refine(kernel, d, &fw, 2, true);
+    let mut r = refiner.refine(kernel, d, &fw, 2, true);
+    r.mask(zeros, d);
     // Peaks from every check frequency (the refined values are the better estimate).
-    let all = refiner.refine(kernel, d, w, 1, false);
+    let mut all = refiner.refine(kernel, d, w, 1, false);
+    all.mask(zeros, d);
     let peaks = channel_peaks(&all.g);
     let floors = r.floor.as_ref().map(|f| channel_max(f));
     let after = relative_errors(&r.steps[1], &peaks, floors.as_ref())
@@ -466,6 +492,7 @@ impl FrequencyResponse {
             PathChoice::Auto => None,
             PathChoice::Force(p) => Some(p),
         };
+        let zeros = structural_zeros(sys.a().as_ref(), sys.b().as_ref(), sys.c().as_ref());
         let rigid = |l: c64| l.norm() < opts.rigid_body_threshold_rad_s;
         let make_poles = |v: Vec<c64>| -> Vec<Pole> {
             v.into_iter()
@@ -490,6 +517,7 @@ impl FrequencyResponse {
                 kernel,
                 report,
                 repair,
+                zero_channels: zeros.clone(),
             }
         };
 
@@ -522,9 +550,19 @@ impl FrequencyResponse {
         let a = sys.a().as_ref();
         let d = sys.d().clone();
         // Every other path needs the poles; the eigen path also needs the vectors.
-        let evd = real_evd(a, true, false)?;
-        let (re, im, u) = (evd.re, evd.im, evd.right.expect("asked for"));
-        let eig: Vec<c64> = re.iter().zip(&im).map(|(&r, &i)| c64::new(r, i)).collect();
+        // The block-diagonal kernel needs the left eigenvectors too; they come from the same
+        // Schur form for about a fifth of its cost. They are computed with the right ones when
+        // that kernel is forced, or when A is singular (rigid-body modes: the eigen kernel will
+        // likely fail its check); otherwise a second decomposition follows if it is needed.
+        let want_left = match forced {
+            Some(FrfPath::BlockDiagonal) => true,
+            None => singular_hint(a),
+            Some(_) => false,
+        };
+        let evd = real_evd(a, true, want_left)?;
+        let (re, im) = (&evd.re, &evd.im);
+        let u = evd.right.as_ref().expect("asked for");
+        let eig: Vec<c64> = re.iter().zip(im).map(|(&r, &i)| c64::new(r, i)).collect();
         let poles = make_poles(eig);
 
         // Where the fast kernels are checked.
@@ -565,7 +603,7 @@ impl FrequencyResponse {
 
         let want_eigen = matches!(forced, None | Some(FrfPath::Eigen));
         if want_eigen {
-            let (bm, lu, kappa) = eigen_kernel(sys.b().as_ref(), sys.c().as_ref(), &re, &im, &u);
+            let (bm, lu, kappa) = eigen_kernel(sys.b().as_ref(), sys.c().as_ref(), re, im, u);
             report.eigvec_condition = Some(kappa);
             if kappa.is_finite() || forced == Some(FrfPath::Eigen) {
                 let kernel = Kernel::Block(bm);
@@ -574,7 +612,7 @@ impl FrequencyResponse {
                     b: sys.b().clone(),
                     basis: Basis::General { t: u.clone(), lu },
                 };
-                let v = run_check(FrfPath::Eigen, &kernel, &refiner, &d, &check_w, tol);
+                let v = run_check(FrfPath::Eigen, &kernel, &refiner, &d, &check_w, tol, &zeros);
                 if forced == Some(FrfPath::Eigen) || v.check.excess <= tol {
                     report.path = FrfPath::Eigen;
                     report.check = Some(v.check);
@@ -597,7 +635,7 @@ impl FrequencyResponse {
         }
 
         if matches!(forced, None | Some(FrfPath::BlockDiagonal)) {
-            match block_diagonal(sys)? {
+            match block_diagonal(sys, &evd)? {
                 Ok((bm, t, lu, kappa, k)) => {
                     let kernel = Kernel::Block(bm);
                     let refiner = Refiner {
@@ -605,8 +643,15 @@ impl FrequencyResponse {
                         b: sys.b().clone(),
                         basis: Basis::General { t, lu },
                     };
-                    let mut v =
-                        run_check(FrfPath::BlockDiagonal, &kernel, &refiner, &d, &check_w, tol);
+                    let mut v = run_check(
+                        FrfPath::BlockDiagonal,
+                        &kernel,
+                        &refiner,
+                        &d,
+                        &check_w,
+                        tol,
+                        &zeros,
+                    );
                     let accept = |report: &mut PrepReport, check: AccuracyCheck| {
                         report.path = FrfPath::BlockDiagonal;
                         report.eigvec_condition = Some(kappa);
@@ -618,7 +663,7 @@ impl FrequencyResponse {
                         report.fallback_reason = (!reasons.is_empty()).then(|| reasons.join("; "));
                         return Ok(done(kernel, poles, d, report, None));
                     }
-                    let (below, after) = plan_repair(&kernel, &refiner, &d, &v);
+                    let (below, after) = plan_repair(&kernel, &refiner, &d, &v, &zeros);
                     v.check.repaired_below_rad_s = Some(below);
                     v.check.error_after_repair = Some(after);
                     if after <= tol || forced == Some(FrfPath::BlockDiagonal) {
@@ -666,7 +711,15 @@ impl FrequencyResponse {
             b: sys.b().clone(),
             basis: Basis::Orthogonal { q },
         };
-        let v = run_check(FrfPath::Hessenberg, &kernel, &refiner, &d, &check_w, tol);
+        let v = run_check(
+            FrfPath::Hessenberg,
+            &kernel,
+            &refiner,
+            &d,
+            &check_w,
+            tol,
+            &zeros,
+        );
         report.path = FrfPath::Hessenberg;
         report.check = Some(v.check);
         Ok(done(kernel, poles, d, report, None))
@@ -763,6 +816,7 @@ impl FrequencyResponse {
                 .refine(&self.kernel, &self.d, &[omega_rad_s], 1, false)
                 .g;
             out.copy_from(g[0].as_ref());
+            self.write_zero_channels(out.rb_mut());
             return Ok(());
         }
         let s = c64::new(0.0, omega_rad_s);
@@ -774,7 +828,16 @@ impl FrequencyResponse {
                 out.copy_from(g.as_ref());
             }
         }
+        self.write_zero_channels(out);
         Ok(())
+    }
+
+    /// Writes `D` exactly into the structurally zero channels of one p×m response.
+    fn write_zero_channels(&self, mut out: MatMut<'_, c64>) {
+        for (idx, _) in self.zero_channels.iter().enumerate().filter(|(_, z)| **z) {
+            let (i, j) = (idx / self.m, idx % self.m);
+            out[(i, j)] = c64::new(self.d[(i, j)], 0.0);
+        }
     }
 
     /// `G(jω_k)` at every frequency.
@@ -839,6 +902,12 @@ impl FrequencyResponse {
                             }
                         }
                     }
+                }
+            }
+            for k in 0..w.len() {
+                for (idx, _) in self.zero_channels.iter().enumerate().filter(|(_, z)| **z) {
+                    let (i, j) = (idx / m, idx % m);
+                    chunk[(k * p + i) * m + j] = c64::new(self.d[(i, j)], 0.0);
                 }
             }
         };
@@ -916,6 +985,14 @@ impl FrequencyResponse {
                 .repair
                 .as_ref()
                 .map(|(r, below)| (r.restricted(inputs), *below)),
+            zero_channels: outputs
+                .iter()
+                .flat_map(|&o| {
+                    inputs
+                        .iter()
+                        .map(move |&i| self.zero_channels[o * self.m + i])
+                })
+                .collect(),
         })
     }
 }
