@@ -4,11 +4,19 @@ time: file reading, preparation, sweep and CSV or .npy output included) against 
 (slycot TB05AD) and a numpy eig + matrix-product sweep (file reading excluded for the peers), in
 one run. Plants come from `cargo run --release --example synth_plant` (rotorvib_ss::synth), so
 every tool reads the same numbers. Accuracy is measured against an extended-precision reference
-at 12 frequencies: a complex LU solve refined twice with residuals in numpy longdouble.
+at 12 frequencies: a complex LU solve refined three times with residuals in numpy longdouble
+(80-bit extended precision on x86). The error of a channel is relative to its peak over those
+frequencies; channels that are identically zero by the plant's structure (an input and an output
+on unconnected parts of a free-free model: the reference is an exact 0 there) have no peak and
+are reported apart, as the largest magnitude a tool returns there relative to the largest peak of
+the channel's row and column.
 
 Needs numpy, scipy, control, slycot, threadpoolctl and a release build with the example.
 Usage: python3 benches/peer_plants.py [--kinds second-order,mck-free] [--sizes 1000]
-                                      [--freqs 1000] [--repeat 2] [--out FILE]
+                                      [--freqs 1000] [--repeat 2] [--peer-threads 1,2]
+                                      [--big-freqs-sizes 1000] [--out FILE]
+(--freqs counts above 1000 run only at the sizes of --big-freqs-sizes: python-control's cost
+grows with n^2 per frequency.)
 Benchmark with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset in this command only.
 """
 import argparse
@@ -32,19 +40,33 @@ def load(d):
 
 
 def ext_reference(a, b, c, d, w):
+    """C (jwI - A)^-1 B + D: a double-precision LU of jwI - A, refined three times with the
+    solution carried and the residual computed in longdouble (real and imaginary parts apart)."""
     n = a.shape[0]
-    m_ = 1j * w * np.eye(n) - a
-    lu = scipy.linalg.lu_factor(m_)
+    lu = scipy.linalg.lu_factor(1j * w * np.eye(n) - a)
     x = scipy.linalg.lu_solve(lu, b.astype(complex))
-    al = a.astype(np.longdouble)
-    bl = b.astype(np.longdouble)
-    for _ in range(2):
-        xl = x.real.astype(np.longdouble) + 1j * x.imag.astype(np.longdouble)
-        r = bl - (1j * np.longdouble(w) * xl - al.dot(xl))
-        x = x + scipy.linalg.lu_solve(lu, r.astype(complex))
-        x_l = x
-    xl = x_l.real.astype(np.longdouble) + 1j * x_l.imag.astype(np.longdouble)
-    return (c.astype(np.longdouble).dot(xl) + d).astype(complex)
+    al, bl, wl = a.astype(np.longdouble), b.astype(np.longdouble), np.longdouble(w)
+    xr, xi = x.real.astype(np.longdouble), x.imag.astype(np.longdouble)
+    for _ in range(3):
+        rr = bl + wl * xi + al.dot(xr)
+        ri = -wl * xr + al.dot(xi)
+        dx = scipy.linalg.lu_solve(lu, rr.astype(float) + 1j * ri.astype(float))
+        xr, xi = xr + dx.real.astype(np.longdouble), xi + dx.imag.astype(np.longdouble)
+    cl = c.astype(np.longdouble)
+    return (cl.dot(xr) + d).astype(float) + 1j * cl.dot(xi).astype(float)
+
+
+def accuracy(g, ref):
+    """(largest error relative to each channel's peak (at least 1e-6 of its row's and column's
+    peaks) on the channels with a response, largest
+    magnitude on the structurally zero channels relative to their row's and column's peaks)."""
+    peak = np.abs(ref).max(axis=0)
+    near = np.maximum(peak.max(axis=1)[:, None], peak.max(axis=0)[None, :])
+    zero = peak == 0
+    live = np.abs(g - ref) / np.maximum(np.maximum(peak, 1e-6 * near), 1e-300)
+    live = float(live[:, ~zero].max()) if (~zero).any() else 0.0
+    noise = float((np.abs(g[:, zero]) / np.maximum(near[zero], 1e-300)).max()) if zero.any() else 0.0
+    return live, noise
 
 
 def timed(fn, repeat):
@@ -62,6 +84,8 @@ def main():
     ap.add_argument("--sizes", default="1000")
     ap.add_argument("--freqs", default="1000")
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--peer-threads", default="1,2")
+    ap.add_argument("--big-freqs-sizes", default="1000")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     import control
@@ -76,6 +100,8 @@ def main():
                 subprocess.run([synth, kind, str(n), d], check=True)
                 a, b, c, dd = load(d)
                 for nf in map(int, args.freqs.split(",")):
+                    if nf > 1000 and n not in map(int, args.big_freqs_sizes.split(",")):
+                        continue
                     omega = 2 * np.pi * np.geomspace(0.5, 150.0, nf)
                     wfile = os.path.join(tmp, f"w{nf}.txt")
                     np.savetxt(wfile, omega, fmt="%.17g")
@@ -90,12 +116,14 @@ def main():
                     g = np.load(os.path.join(tmp, "frf.npy"))
                     path = stdout.split("path: ")[1].split(",")[0]
                     check = stdout.split("check error ")[1].split(" ")[0] if "check error" in stdout.split("path: ")[1].split("\n")[0] else "-"
+                    prep = float(stdout.split("preparation ")[1].split(" ms")[0]) / 1e3
+                    threads = list(map(int, args.peer_threads.split(",")))
                     pc = {}
-                    for th in (1, 2):
+                    for th in threads:
                         with threadpool_limits(limits=th):
                             pc[th], g_pc = timed(lambda: control.ss(a, b, c, dd).frequency_response(omega, squeeze=False).fresp, args.repeat)
                     ne = {}
-                    for th in (1, 2):
+                    for th in threads:
                         with threadpool_limits(limits=th):
                             def eig_sweep():
                                 lam, v = np.linalg.eig(a)
@@ -105,16 +133,19 @@ def main():
                     g_pc = np.moveaxis(g_pc, 2, 0)
                     idx = np.unique(np.linspace(0, nf - 1, 12).astype(int))
                     ref = np.array([ext_reference(a, b, c, dd, omega[k]) for k in idx])
-                    peak = np.maximum(np.abs(ref).max(axis=0), 1e-6 * np.maximum(np.abs(ref).max(axis=(0, 2))[:, None], np.abs(ref).max(axis=(0, 1))[None, :]))
-                    err = lambda G: float((np.abs(G[idx] - ref) / peak).max())
+                    acc = [accuracy(G[idx], ref) for G in (g, g_pc, g_ne)]
                     pcb, neb = min(pc.values()), min(ne.values())
-                    rows.append((kind, n, nf, path, check, res["csv"], res["npy"], pc[1], pc[2], ne[1], ne[2],
-                                 pcb / res["csv"], res["csv"] / neb, err(g), err(g_pc), err(g_ne)))
+                    fmt_t = lambda d: " / ".join(f"{d[t]:.3f}" for t in threads)
+                    rows.append((kind, n, nf, path, check, prep, res["csv"], res["npy"], fmt_t(pc), fmt_t(ne),
+                                 pcb / res["csv"], res["csv"] / neb, res["npy"] / neb, acc))
                     print(rows[-1], flush=True)
-    lines = ["| plant | n | ω | rotorvib path (check error) | rotorvib process, CSV / npy (s) | python-control 1t / 2t (s) | numpy eig 1t / 2t (s) | speed-up vs best python-control (CSV) | rotorvib CSV / best numpy | error vs extended precision: rotorvib / python-control / numpy (of channel peak) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    th = " / ".join(f"{t}t" for t in map(int, args.peer_threads.split(",")))
+    lines = [f"| plant | n | ω | rotorvib path (check error) | rotorvib preparation (s) | rotorvib process, CSV / npy (s) | python-control {th} (s) | numpy eig {th} (s) | speed-up vs best python-control (CSV) | rotorvib CSV / npy vs best numpy | error vs extended precision, channels with a response: rotorvib / python-control / numpy | structurally zero channels, largest magnitude: rotorvib / python-control / numpy |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} ({r[4]}) | {r[5]:.3f} / {r[6]:.3f} | {r[7]:.3f} / {r[8]:.3f} | {r[9]:.3f} / {r[10]:.3f} | {r[11]:.1f}× | {r[12]:.2f}× | {r[13]:.1e} / {r[14]:.1e} / {r[15]:.1e} |")
+        acc = r[13]
+        zero = " / ".join(f"{a[1]:.1e}" for a in acc) if any(a[1] > 0 for a in acc) or "free" in r[0] else "–"
+        lines.append(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} ({r[4]}) | {r[5]:.2f} | {r[6]:.3f} / {r[7]:.3f} | {r[8]} | {r[9]} | {r[10]:.1f}× | {r[11]:.2f}× / {r[12]:.2f}× | {acc[0][0]:.1e} / {acc[1][0]:.1e} / {acc[2][0]:.1e} | {zero} |")
     print("\n".join(lines))
     if args.out:
         open(args.out, "w").write("\n".join(lines) + "\n")
