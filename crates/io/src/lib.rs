@@ -87,7 +87,7 @@ pub use source::{
     matrix_source_help,
 };
 pub use sparse::{csc_from_triplets, read_sparse_real};
-pub use table::{CsvCell, CsvTable, CsvWriter, write_csv};
+pub use table::{CsvCell, CsvCellText, CsvRows, CsvTable, CsvWriter, write_csv};
 pub use text::{read_bytes, read_text, text_from_bytes};
 pub use uff::{
     FunctionType, Uff58Axis, Uff58Record, UffDirection, format_uff58, parse_uff58, read_uff58,
