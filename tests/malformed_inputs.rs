@@ -257,16 +257,14 @@ const SCENARIO_CASES: &[Case] = &[
     Case {
         dir: "negative-mass",
         needles: &[
-            "scenario.toml:28:8: device 'absorber':",
-            "mass_kg is -20, it must not be negative",
+            "scenario.toml:31:22: device 'absorber': params.mass_kg is -20: it must be positive",
             "1 problem",
         ],
     },
     Case {
         dir: "negative-stiffness",
         needles: &[
-            "scenario.toml:28:8: device 'strut':",
-            "spring_stiffness_n_per_m is -60000, it must not be negative",
+            "scenario.toml:31:61: device 'strut': params.spring_stiffness_n_per_m is -60000: it must be positive",
             "1 problem",
         ],
     },
@@ -778,4 +776,288 @@ fn sizes_asked_for_on_the_command_line_or_in_a_scenario_are_bounded() {
         "{err}"
     );
     assert_eq!(std::fs::read_dir(work.path()).unwrap().count(), 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Faults `check` used to pass and `run` failed on late (or not at all): each is refused by both
+// at its own line, once, under the memory limit, with nothing written.
+// ---------------------------------------------------------------------------------------------
+
+/// The example scenario with its data files named absolutely, edited by `edit`, in a fresh
+/// folder: (folder, scenario path, text).
+#[cfg(unix)]
+fn example_edited(edit: impl Fn(String) -> String) -> (tempfile::TempDir, PathBuf, String) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let text = std::fs::read_to_string(root.join("example-plant.toml"))
+        .unwrap()
+        .replace(
+            "\"data/example-plant/",
+            &format!("\"{}/", root.join("data/example-plant").display()),
+        );
+    let text = edit(text);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("scenario.toml");
+    std::fs::write(&p, &text).unwrap();
+    (dir, p, text)
+}
+
+/// The 1-based line of the first line of `text` that contains `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("`{needle}` not in the scenario"))
+        + 1
+}
+
+/// The example scenario without its analyses, so that cases add their own.
+#[cfg(unix)]
+fn without_analyses(t: String) -> String {
+    t.split("[[analyses]]").next().unwrap().to_string()
+}
+
+#[cfg(unix)]
+#[test]
+fn names_that_become_file_names_are_checked_at_their_line() {
+    for (bad, shown, problem) in [
+        ("a/b", "a/b", "contains the path separator `/`"),
+        ("..", "..", "starts with a dot"),
+        (
+            "nul\\u0000byte",
+            "nul\\0byte",
+            "contains the control character U+0000",
+        ),
+        (
+            "tab\\tname",
+            "tab\\tname",
+            "contains the control character U+0009",
+        ),
+    ] {
+        let (dir, sc, text) =
+            example_edited(|t| t.replace("name = \"vertical-hub\"", &format!("name = \"{bad}\"")));
+        let line = line_of(&text, &format!("name = \"{bad}\""));
+        let needle = format!("scenario.toml:{line}:8: load case name '{shown}' {problem}");
+        expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+    }
+    let long = "v".repeat(300);
+    let (dir, sc, text) =
+        example_edited(|t| t.replace("name = \"nb-response\"", &format!("name = \"{long}\"")));
+    let line = line_of(&text, &long);
+    let needle = format!(
+        "scenario.toml:{line}:8: analysis name 'vvvvvvvvvvvvvvvvvvvvvvvvvvvvvvvv… (300 bytes)' is 300 bytes long"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+    let (dir, sc, text) = example_edited(|t| t.replace("name = \"msa+davi\"", "name = \"x/y\""));
+    let line = line_of(&text, "name = \"x/y\"");
+    let needle = format!("scenario.toml:{line}:8: device set name 'x/y'");
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn two_analyses_writing_one_file_are_refused_with_both_lines() {
+    // `a` on load case `b-c` and `a-b` on load case `c` would both write `a-b-c.svg`.
+    let (dir, sc, text) = example_edited(|t| {
+        without_analyses(t).replace("name = \"vertical-hub\"", "name = \"b-c\"")
+            + "[[load_cases]]\nname = \"c\"\nforces = [{ channel = \"hub.fz\", amplitude = 10.0 }]\n\n\
+               [[analyses]]\nname = \"a\"\nkind = \"harmonic\"\nload_cases = [\"b-c\"]\n\n\
+               [[analyses]]\nname = \"a-b\"\nkind = \"harmonic\"\nload_cases = [\"c\"]\n"
+    });
+    let first = line_of(&text, "name = \"a\"");
+    let second = line_of(&text, "name = \"a-b\"");
+    let needle = format!(
+        "scenario.toml:{second}:8: analysis 'a-b' on load case 'c' and analysis 'a' on load case 'b-c' (line {first}) would both write 'a-b-c.svg'"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_device_parameter_is_reported_at_its_own_key_or_value_once() {
+    // A misspelt key: at the key, with the key it was meant to be, and no second error about
+    // the key now missing, the set or the tuning that name the device.
+    let (dir, sc, text) =
+        example_edited(|t| t.replace("beater_mass_kg = 5.0", "beater_mass_g = 5.0"));
+    let line = line_of(&text, "beater_mass_g");
+    let col = text
+        .lines()
+        .nth(line - 1)
+        .unwrap()
+        .find("beater_mass_g")
+        .unwrap()
+        + 1;
+    let needle = format!(
+        "scenario.toml:{line}:{col}: device 'msa': the msa preset has no parameter 'beater_mass_g' (did you mean 'beater_mass_kg'?)"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+    // A negative value and a NaN: at the value.
+    for (value, message) in [
+        (
+            "-5.0",
+            "device 'msa': params.beater_mass_kg is -5: it must be positive",
+        ),
+        (
+            "nan",
+            "device 'msa': params.beater_mass_kg must be a finite number, got NaN",
+        ),
+        (
+            "1e300",
+            "device 'msa': params.beater_mass_kg is 1e300: beyond any physical value",
+        ),
+    ] {
+        let (dir, sc, text) = example_edited(|t| {
+            t.replace("beater_mass_kg = 5.0", &format!("beater_mass_kg = {value}"))
+        });
+        let line = line_of(&text, &format!("beater_mass_kg = {value}"));
+        let col = text.lines().nth(line - 1).unwrap().find(value).unwrap() + 1;
+        let needle = format!("scenario.toml:{line}:{col}: {message}");
+        expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+    }
+    // The largest double as a stiffness: its realization would overflow to -inf.
+    let (dir, sc, text) = example_edited(|t| t.replace("61590.0", "1.7976931348623157e308"));
+    let line = line_of(&text, "1.7976931348623157e308");
+    let col = text.lines().nth(line - 1).unwrap().find("1.797").unwrap() + 1;
+    let needle = format!(
+        "scenario.toml:{line}:{col}: device 'msa': params.spring_stiffness_n_per_m is 1.7976931348623157e308: beyond any physical value"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+    // A key given twice is named.
+    let (dir, sc, text) =
+        example_edited(|t| t.replace("lever_ratio = 4.0", "lever_ratio = 4.0, lever_ratio = 3.0"));
+    let line = line_of(&text, "lever_ratio = 3.0");
+    let needle = format!("scenario.toml:{line}:");
+    expect_bounded(dir.path(), &sc, &[&needle, "duplicate key `lever_ratio`"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_tuning_that_would_start_outside_its_bounds_is_refused_at_check() {
+    let (dir, sc, text) = example_edited(|t| t.replace("lower = 2.0e4", "lower = 7.0e4"));
+    let line = line_of(&text, "lower = 7.0e4");
+    let col = text
+        .lines()
+        .nth(line - 1)
+        .unwrap()
+        .find("\"spring_stiffness")
+        .unwrap()
+        + 1;
+    let needle = format!(
+        "scenario.toml:{line}:{col}: analysis 'msa-tuning': the search would start from msa.spring_stiffness_n_per_m = 61590 (the device's value), outside the bounds [70000, 200000]"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_sweep_from_zero_on_a_rigid_body_pole_is_refused_at_check() {
+    // The example plant floats freely (two rigid-body poles at 0).
+    let (dir, sc, text) = example_edited(|t| {
+        t.replace(
+            "freq_hz = [1.0, 100.0]",
+            "freq_hz = [0.0, 100.0]\nlog = false",
+        )
+    });
+    let line = line_of(&text, "freq_hz = [0.0, 100.0]");
+    let needle = format!(
+        "scenario.toml:{line}:11: analysis 'floor-sweep': the sweep starts at 0 Hz, where the plant has 2 poles (rigid-body modes, below 0.01 Hz)"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_data_file_of_the_run_inside_the_output_folder_is_refused() {
+    // The scenario outside, its matrices in the folder named as --out (with --force, which
+    // lifts only the refusal of a folder that is not a result folder).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("m");
+    std::fs::create_dir(&data).unwrap();
+    for f in ["A.mtx", "B.mtx", "C.mtx", "D.mtx"] {
+        std::fs::copy(root.join("data/example-plant").join(f), data.join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(root.join("example-plant.toml"))
+        .unwrap()
+        .replace("\"data/example-plant/", "\"m/");
+    let sc = dir.path().join("scenario.toml");
+    std::fs::write(&sc, text).unwrap();
+    let before = snapshot(dir.path());
+    let work = tempfile::tempdir().unwrap();
+    let (code, err, secs) = run_bounded(
+        &[
+            "run".into(),
+            s(&sc),
+            "--out".into(),
+            s(&data),
+            "--force".into(),
+        ],
+        work.path(),
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(secs < 20.0);
+    assert_eq!(err.matches("error:").count(), 1, "{err}");
+    assert!(
+        err.contains("A.mtx is an input of this run and lies inside the output folder"),
+        "{err}"
+    );
+    assert_eq!(snapshot(dir.path()), before, "the inputs changed");
+    assert_eq!(std::fs::read_dir(work.path()).unwrap().count(), 0);
+}
+
+#[cfg(unix)]
+#[test]
+fn frf_grids_and_threads_are_bounded() {
+    let plant = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/data/example-plant");
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("g.csv");
+    let args = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = vec!["frf".into()];
+        for (k, f) in [
+            ("--a", "A.mtx"),
+            ("--b", "B.mtx"),
+            ("--c", "C.mtx"),
+            ("--d", "D.mtx"),
+        ] {
+            v.push(k.into());
+            v.push(s(&plant.join(f)));
+        }
+        v.push("--out".into());
+        v.push(s(&out));
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    for (extra, needle) in [
+        (
+            &["--freq-hz", "1,10,1000000000"][..],
+            "--freq-hz: 1000000000 frequency points asked for; at most 100000 are allowed",
+        ),
+        (
+            &["--freq-hz", "1,10,5", "--threads", "1000000"][..],
+            "--threads 1000000: at most 1024 worker threads",
+        ),
+    ] {
+        let (code, err, secs) = run_bounded(&args(extra), work.path());
+        assert_eq!(code, Some(1), "{err}");
+        assert!(secs < 20.0);
+        assert!(err.contains(needle), "{err}");
+        assert_eq!(std::fs::read_dir(work.path()).unwrap().count(), 0);
+    }
+    // Standard output closed by its reader: a quiet end with status 0, the table complete.
+    let quoted: Vec<String> = args(&["--freq-hz", "1,10,50"])
+        .iter()
+        .map(|a| format!("'{a}'"))
+        .collect();
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "'{}' {} | true; echo \"${{PIPESTATUS[0]}}\"",
+            env!("CARGO_BIN_EXE_rotorvib"),
+            quoted.join(" ")
+        ))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "0", "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let rows = std::fs::read_to_string(&out).unwrap().lines().count();
+    assert!(rows > 50, "{rows} rows");
 }

@@ -11,6 +11,7 @@ mod cb;
 mod frf;
 mod modes;
 mod output;
+mod report;
 mod run;
 
 use clap::{Parser, Subcommand};

@@ -5,6 +5,7 @@
 //! computes, and prints.
 
 use crate::output;
+use crate::report::{counted, report_lines};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -53,15 +54,17 @@ fn load(path: &Path) -> Result<Model> {
     Ok(load_scenario(path, &text)?)
 }
 
-/// `n` with its noun in the singular or the plural: "1 load case", "2 load cases".
-fn counted(n: usize, one: &str, many: &str) -> String {
-    format!("{n} {}", if n == 1 { one } else { many })
-}
-
 /// The scenario named by the arguments, or the built-in one; with its label and input files.
 fn load_arg(path: Option<&Path>) -> Result<(Model, String, Vec<PathBuf>)> {
     match path {
-        Some(p) => Ok((load(p)?, p.display().to_string(), vec![p.to_path_buf()])),
+        Some(p) => {
+            let model = load(p)?;
+            // The scenario and every data file it reads: none may lie in the result folder.
+            let inputs = std::iter::once(p.to_path_buf())
+                .chain(model.data_files.iter().cloned())
+                .collect();
+            Ok((model, p.display().to_string(), inputs))
+        }
         None => {
             // Loaded from a private temporary copy: every file is read by the loader.
             let dir = tempfile::tempdir().context("cannot create a temporary folder")?;
@@ -186,7 +189,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         t0.elapsed().as_secs_f64()
     );
     // The summary table last, so that a terminal ends with it.
-    for l in &output.lines {
+    for l in report_lines(&output.report) {
         let _ = writeln!(s, "  {l}");
     }
     output::print(&s)

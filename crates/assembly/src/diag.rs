@@ -126,14 +126,38 @@ impl Diagnostics {
 /// Parses a TOML document into `T`. A syntax error or an unknown key (every schema table denies
 /// them) comes back with its place (line 1, column 1 when the parser gives none) and the
 /// parser's message, for the caller's own error type.
+///
+/// The parser's words are completed where they leave the user guessing: a duplicate key is
+/// named, and an unknown key gets the nearest allowed one.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (Place, String)> {
     toml::from_str(text).map_err(|e: toml::de::Error| {
         let place = e
             .span()
             .map(|s| LineIndex::new(text).place(s.start))
             .unwrap_or(Place { line: 1, col: 1 });
-        (place, e.message().trim().to_string())
+        let mut message = e.message().trim().to_string();
+        if message == "duplicate key"
+            && let Some(key) = e.span().and_then(|s| text.get(s))
+        {
+            let key = key.trim();
+            if !key.is_empty() && key.len() <= 200 {
+                message = format!("duplicate key `{key}`");
+            }
+        }
+        if let Some(hint) = unknown_field_hint(&message) {
+            message.push_str(&hint);
+        }
+        (place, message)
     })
+}
+
+/// For serde's `unknown field `x`, expected one of `a`, `b`` (or `expected `a``): the nearest
+/// allowed key, as ` (did you mean `a`?)`.
+fn unknown_field_hint(message: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown field `")?;
+    let (word, rest) = rest.split_once('`')?;
+    let allowed: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+    did_you_mean(word, &allowed).map(|m| format!(" (did you mean `{m}`?)"))
 }
 
 /// Formats diagnostics as `file:line:col: message`, one per line.
@@ -154,8 +178,103 @@ pub fn format_diagnostics(file: &Path, items: &[Diagnostic]) -> String {
     out
 }
 
+/// A number as messages print it: the shortest text that reads back to the same `f64`, in
+/// scientific notation when plain decimals would be long (below 10⁻⁴ or from 10¹⁶ on), so that no
+/// message carries a 300-digit number.
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A TOML value as a message shows it: numbers by [`num`], other values in TOML syntax.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => num(*f),
+        other => other.to_string(),
+    }
+}
+
+/// The candidate nearest to `word` by edit distance (insertions, deletions, substitutions), if
+/// it is near enough to be a slip: at most a third of the word's length, and at most 3.
+pub fn did_you_mean<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).clamp(1, 3);
+    candidates
+        .iter()
+        .map(|c| (edit_distance(word, c), *c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(ca != cb))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}:{}", self.line, self.col)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_print_short_and_read_back_exactly() {
+        for x in [
+            0.1,
+            296.99999999999994,
+            1e300,
+            -2.5e-9,
+            1.7976931348623157e308,
+            61590.0,
+        ] {
+            let s = num(x);
+            assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
+            assert!(s.len() <= 24, "{s}");
+        }
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(61590.0), "61590");
+    }
+
+    #[test]
+    fn parser_messages_name_the_key() {
+        #[derive(serde::Deserialize, Debug)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct T {
+            beater_mass_kg: Option<f64>,
+            lever_ratio: Option<f64>,
+        }
+        let (p, m) = parse_toml::<T>("lever_ratio = 1\nbeater_mass_g = 2\n").unwrap_err();
+        assert_eq!(p.line, 2);
+        assert!(m.contains("did you mean `beater_mass_kg`?"), "{m}");
+        let (p, m) = parse_toml::<T>("lever_ratio = 1\nlever_ratio = 2\n").unwrap_err();
+        assert_eq!(p.line, 2);
+        assert!(m.contains("duplicate key `lever_ratio`"), "{m}");
+    }
+
+    #[test]
+    fn a_slip_finds_its_key() {
+        let keys = ["beater_mass_kg", "spring_stiffness_n_per_m", "lever_ratio"];
+        assert_eq!(did_you_mean("beater_mass_g", &keys), Some("beater_mass_kg"));
+        assert_eq!(did_you_mean("lever_ration", &keys), Some("lever_ratio"));
+        assert_eq!(did_you_mean("colour", &keys), None);
     }
 }

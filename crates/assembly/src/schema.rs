@@ -38,6 +38,18 @@ pub struct ScenarioSpec {
     /// The objective's frequency weighting and parameter costs (the sensor weights W are in
     /// `[[sensors]]`).
     pub objective: Option<Spanned<ObjectiveSpec>>,
+    /// How the terminal report is made.
+    pub report: Option<Spanned<ReportSpec>>,
+}
+
+/// `[report]`: how the terminal report of a run is made (summary.json and the tables hold every
+/// channel regardless).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// A sensor counts for a record's "worst" when its nominal response is at least this fraction
+    /// of the load case's largest nominal sensor response, in [0, 1] (default 0.1).
+    pub significant_fraction: Option<Spanned<f64>>,
 }
 
 /// `[objective]`: J = Σ wᵢ|hᵢ(ω) zᵢ|² + Σ r_k (g_k/g_ref,k)².
@@ -79,9 +91,10 @@ pub struct DeviceSpec {
     pub axis: Option<Spanned<String>>,
     /// One entry per terminal, in the preset's documented order.
     pub terminals: Vec<Spanned<TerminalSpec>>,
-    /// Parameters by name (SI, the unit in the name: `beater_mass_kg`, `spring_stiffness_n_per_m`).
+    /// Parameters by name (SI, the unit in the name: `beater_mass_kg`, `spring_stiffness_n_per_m`),
+    /// each key and value with its place.
     #[serde(default)]
-    pub params: toml::Table,
+    pub params: std::collections::BTreeMap<Spanned<String>, Spanned<toml::Value>>,
     /// Occupants: a seat cushion under the body.
     pub cushion: Option<Spanned<CushionSpec>>,
     /// Network preset: internal DOF labels.

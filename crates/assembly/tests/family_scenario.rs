@@ -102,7 +102,10 @@ fn a_coarse_grid_and_values_outside_it_are_warned_about() {
     let recs = out.summary.analyses[1].parameter.as_ref().unwrap();
     let outside = recs.iter().find(|r| r.value == 6.0e7).unwrap();
     assert!(!outside.warnings.is_empty(), "no warning outside the grid");
-    assert!(out.lines.iter().any(|l| l.contains("warning")));
+    assert!(out.report.iter().any(|l| matches!(
+        l,
+        rotorvib_assembly::run::ReportItem::Warning { message, .. } if message.contains("6")
+    )));
     // Mismatched grid and points are an error naming the counts.
     let bad = text.replace("grid = [3.0e7, 4.0e7, 5.0e7]", "grid = [3.0e7, 5.0e7]");
     let e = load_scenario(&path(), &bad).unwrap_err().to_string();

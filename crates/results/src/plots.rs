@@ -9,6 +9,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
+use rotorvib_assembly::model::names::plot_file_name;
 use rotorvib_assembly::run::{HarmonicRecord, SweepData};
 use rotorvib_ss::Quantity;
 use std::collections::BTreeSet;
@@ -376,7 +377,7 @@ pub(crate) fn write_plots(
             for lc in cases {
                 let rs: Vec<&HarmonicRecord> =
                     records.iter().filter(|r| r.load_case == lc).collect();
-                let name = format!("{}-{lc}.svg", a.name);
+                let name = plot_file_name(&a.name, lc);
                 let title = format!(
                     "{}: {lc}, N_b/rev = {:.2} Hz",
                     a.name,
@@ -396,7 +397,7 @@ pub(crate) fn write_plots(
             }
         }
         for lc in cases {
-            let name = format!("{}-{lc}.svg", s.analysis);
+            let name = plot_file_name(&s.analysis, lc);
             let title = format!("{}: {lc}", s.analysis);
             let p = w.path(&name)?;
             sweep_chart(&p, &title, s, lc, summary.rotor.nb_per_rev_hz).map_err(plot(&name))?;

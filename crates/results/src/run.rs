@@ -25,14 +25,17 @@ pub struct Written {
 pub fn write_run(w: &mut ResultWriter, output: &RunOutput) -> Result<Written> {
     let json =
         serde_json::to_string_pretty(&output.summary).map_err(|e| Error::Json(e.to_string()))?;
-    w.write("summary.json", (json + "\n").as_bytes())?;
+    w.write(
+        rotorvib_assembly::model::names::SUMMARY_FILE_NAME,
+        (json + "\n").as_bytes(),
+    )?;
     for (name, table) in &output.tables {
         let p = w.path(name)?;
         rotorvib_io::write_csv(p, table).map_err(Error::Io)?;
     }
     let plots = crate::plots::write_plots(w, &output.summary, &output.sweeps)?;
     for s in &output.sweeps {
-        let p = w.path(&format!("{}.uff", s.analysis))?;
+        let p = w.path(&rotorvib_assembly::model::names::uff_file_name(&s.analysis))?;
         rotorvib_io::write_uff58(p, &uff_records(s)).map_err(Error::Io)?;
     }
     Ok(Written {

@@ -178,16 +178,6 @@ pub(crate) fn parameter_cost(
         .sum()
 }
 
-pub(crate) fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let mut t: String = s.chars().take(n - 1).collect();
-        t.push('…');
-        t
-    }
-}
-
 pub(crate) fn band_fraction(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -> Option<f64> {
     match &a.speed_band_percent {
         None => Some(0.05),

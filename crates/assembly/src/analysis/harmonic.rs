@@ -83,7 +83,6 @@ pub(crate) fn harmonic(
     a: &Analysis,
     frf: &FrequencyResponse,
     built: &Built,
-    lines: &mut Vec<String>,
 ) -> Result<(Vec<HarmonicRecord>, CsvTable), RunError> {
     let plant = &model.plant;
     let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
@@ -220,36 +219,6 @@ pub(crate) fn harmonic(
                     );
                 }
             }
-            let worst = sensors
-                .iter()
-                .filter_map(|s| s.ratio.map(|r| (r, &s.channel)))
-                .max_by(|x, y| x.0.total_cmp(&y.0))
-                .map(|(r, ch)| format!("{ch} x{r:.3}"))
-                .unwrap_or_default();
-            let ratios: Vec<f64> = sensors.iter().filter_map(|s| s.ratio).collect();
-            let mean = if ratios.is_empty() {
-                f64::NAN
-            } else {
-                ratios.iter().sum::<f64>() / ratios.len() as f64
-            };
-            lines.push(format!(
-                "{:<14} {:<16} {:<22} worst {:<24} mean x{:<7.3} PI {:>+8.2} %  added {:>6.1} kg  {}",
-                a.name,
-                lc.name,
-                truncate(&devices_label, 22),
-                worst,
-                mean,
-                value.pi_percent,
-                added,
-                match (verdict.stable, verdict.max_floquet_multiplier) {
-                    (true, Some(mu)) => format!("stable (Floquet |μ|max {mu:.4})"),
-                    (true, None) => format!(
-                        "stable (ζmin {:.4})",
-                        verdict.min_damping_ratio.unwrap_or(f64::NAN)
-                    ),
-                    (false, _) => format!("UNSTABLE ({} poles)", verdict.unstable.len()),
-                }
-            ));
             records.push(HarmonicRecord {
                 load_case: lc.name.clone(),
                 devices: c.label.clone(),

@@ -183,7 +183,7 @@ pub(crate) fn run_kind(
     let frf = *frf;
     Ok(match &a.kind {
         AnalysisKind::Harmonic => {
-            let (records, table) = harmonic(model, a, frf, built, &mut out.lines)?;
+            let (records, table) = harmonic(model, a, frf, built)?;
             summary.records = Some(records);
             table
         }
@@ -211,7 +211,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Tune(t) => {
-            let (s, table) = tune(model, a, t, frf, opts, &mut out.lines)?;
+            let (s, table) = tune(model, a, t, frf, opts, &mut out.report)?;
             // Carry the optimum over to the analyses that follow.
             for p in &s.parameters {
                 let di = model
@@ -234,7 +234,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Parameter { values } => {
-            let (r, table) = parameter_study(model, a, built, values, &mut out.lines)?;
+            let (r, table) = parameter_study(model, a, built, values, &mut out.report)?;
             summary.parameter = Some(r);
             table
         }

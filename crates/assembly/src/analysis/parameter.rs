@@ -45,7 +45,7 @@ pub(crate) fn parameter_study(
     a: &Analysis,
     built: &Built,
     values: &[f64],
-    lines: &mut Vec<String>,
+    report: &mut Vec<crate::run::ReportItem>,
 ) -> Result<(Vec<ParameterRecord>, CsvTable), RunError> {
     use rotorvib_ss::LoopBlocks;
     let family = model.family.as_ref().expect("validated: a family plant");
@@ -77,7 +77,6 @@ pub(crate) fn parameter_study(
         let lc = &model.load_cases[lci];
         let w = load_vector(lc, m);
         let om = lc.omega_rad_s;
-        let mut worst_pi: Vec<(f64, f64)> = vec![(f64::NEG_INFINITY, 0.0); all.len()];
         for &v in values {
             let g = family
                 .frequency_response(v, &[om], &model.family_eval)
@@ -118,9 +117,6 @@ pub(crate) fn parameter_study(
                 );
                 let j = jz + cost;
                 let pi = rotorvib_objective::pi_percent(j, j0);
-                if pi > worst_pi[ci].0 {
-                    worst_pi[ci] = (pi, v);
-                }
                 let label = if c.label.is_empty() {
                     "nominal".to_string()
                 } else {
@@ -148,22 +144,11 @@ pub(crate) fn parameter_study(
                 });
             }
             for w in &warnings {
-                lines.push(format!(
-                    "{:<14} warning at {} = {v}: {w}",
-                    a.name,
-                    family.parameter()
-                ));
+                report.push(crate::run::ReportItem::Warning {
+                    analysis: Some(a.name.clone()),
+                    message: format!("at {} = {v}: {w}", family.parameter()),
+                });
             }
-        }
-        for (c, (pi, v)) in all.iter().zip(&worst_pi).skip(1) {
-            lines.push(format!(
-                "{:<14} {:<16} {:<22} worst PI {:>+8.2} % at {} = {v}",
-                a.name,
-                lc.name,
-                truncate(&c.label.join("+"), 22),
-                pi,
-                family.parameter()
-            ));
         }
     }
     Ok((records, table))

@@ -69,10 +69,17 @@ pub(crate) fn rpm(
         let lc = &model.load_cases[lci];
         let per_rev = lc.omega_rad_s / omega0;
         let w = load_vector(lc, model.plant.n_inputs());
+        // The grid is laid out in rpm, the unit it is printed in, and each point rounded to 12
+        // significant digits: 297 rpm prints as 297, not 296.99999999999994 (Ω₀ went through
+        // rad/s and the band's fraction is not a binary number); the change is below 10⁻¹²
+        // relative, far under any physical meaning.
+        let rpm0 = as_meant(omega0 * 30.0 / PI);
         for k in 0..samples {
-            let omega_rotor =
-                omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
-            let om = per_rev * omega_rotor;
+            let step = (2 * k) as f64 - (samples - 1) as f64;
+            let rpm = as_meant(rpm0 * (1.0 + halfwidth * step / (samples - 1) as f64));
+            let omega_rotor = rpm * PI / 30.0;
+            let freq_hz = as_meant(per_rev * rpm / 60.0);
+            let om = 2.0 * PI * freq_hz;
             // Devices that turn with the rotor follow its speed.
             for d in built.devices.iter_mut().flatten() {
                 if d.parameters()
@@ -108,12 +115,11 @@ pub(crate) fn rpm(
                     })?;
                 v.j += cost;
                 v.pi_percent = rotorvib_objective::pi_percent(v.j, v.j0);
-                let rpm = omega_rotor * 60.0 / (2.0 * PI);
                 table.rows.push(vec![
                     CsvCell::Text(lc.name.clone()),
                     CsvCell::Text(label.clone()),
                     CsvCell::Real(rpm),
-                    CsvCell::Real(om / (2.0 * PI)),
+                    CsvCell::Real(freq_hz),
                     CsvCell::Real(v.j),
                     CsvCell::Real(v.j0),
                     CsvCell::Real(v.pi_percent),
@@ -122,7 +128,7 @@ pub(crate) fn rpm(
                     load_case: lc.name.clone(),
                     devices: label,
                     rpm,
-                    freq_hz: om / (2.0 * PI),
+                    freq_hz,
                     j: v.j,
                     j0: v.j0,
                     pi_percent: v.pi_percent,
@@ -154,6 +160,11 @@ pub(crate) fn rpm(
         }
     }
     Ok((records, table))
+}
+
+/// `x` rounded to 12 significant digits: a grid point as the user means it.
+fn as_meant(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
 }
 
 /// The kind's own keys, validated.

@@ -49,7 +49,8 @@ pub struct TuningSummary {
     pub failed_evaluations: usize,
     /// Whether the search converged.
     pub converged: bool,
-    /// The search method.
+    /// The search method: `grid scan and Brent` (one variable) or `bounded Nelder-Mead, N
+    /// starts`.
     pub method: String,
 }
 
@@ -78,7 +79,7 @@ pub(crate) fn tune(
     t: &crate::model::TuneSpec,
     frf: &FrequencyResponse,
     opts: &RunOptions,
-    lines: &mut Vec<String>,
+    report: &mut Vec<crate::run::ReportItem>,
 ) -> Result<(TuningSummary, CsvTable), RunError> {
     use crate::tuning::{
         AttachedDevice, LoadCase as TLoad, LoopPartition, PlantBlocks, RotorSpeedBand,
@@ -166,11 +167,10 @@ pub(crate) fn tune(
                         reason: e.to_string(),
                     })?;
                 for w in &g.warnings {
-                    lines.push(format!(
-                        "{:<14} warning at {} = {v}: {w}",
-                        a.name,
-                        family.parameter()
-                    ));
+                    report.push(crate::run::ReportItem::Warning {
+                        analysis: Some(a.name.clone()),
+                        message: format!("at {} = {v}: {w}", family.parameter()),
+                    });
                 }
                 let sub = faer::Mat::from_fn(rows.len(), cols.len(), |i, j| {
                     g.value[0][(rows[i], cols[j])]
@@ -351,25 +351,6 @@ pub(crate) fn tune(
             ),
         },
     };
-    lines.push(format!(
-        "{:<14} tuned {:<16} {} evaluations{}  PI {:+.2} % (start {:+.2} %)  added {:.1} kg  {}",
-        a.name,
-        set.name,
-        report.evaluations,
-        if report.failed_evaluations > 0 {
-            format!(" ({} failed)", report.failed_evaluations)
-        } else {
-            String::new()
-        },
-        report.pi_percent,
-        rotorvib_objective::pi_percent(report.j_start, report.j0),
-        report.added_mass_kg,
-        parameters
-            .iter()
-            .map(|p| format!("{}.{} = {:.5e}", p.device, p.name, p.value))
-            .collect::<Vec<_>>()
-            .join(", ")
-    ));
     Ok((
         TuningSummary {
             device_set: set.name.clone(),
@@ -383,7 +364,12 @@ pub(crate) fn tune(
             evaluations: report.evaluations,
             failed_evaluations: report.failed_evaluations,
             converged: report.converged,
-            method: format!("{:?}", report.method),
+            method: match report.method {
+                crate::tuning::SearchMethod::ScalarBrent => "grid scan and Brent".into(),
+                crate::tuning::SearchMethod::NelderMead { starts } => {
+                    format!("bounded Nelder-Mead, {starts} starts")
+                }
+            },
         },
         table,
     ))
@@ -465,13 +451,20 @@ pub(crate) fn validate_tune(
             .iter()
             .position(|x| x.recipe.name == *v.device.get_ref());
         let Some(di) = dev else {
-            d.at(
-                &v.device.span(),
-                format!(
-                    "analysis '{name}': no device named '{}'",
-                    v.device.get_ref()
-                ),
-            );
+            // A device that exists but failed its own validation was reported there.
+            if !spec
+                .devices
+                .iter()
+                .any(|x| x.get_ref().name.get_ref() == v.device.get_ref())
+            {
+                d.at(
+                    &v.device.span(),
+                    format!(
+                        "analysis '{name}': no device named '{}'",
+                        v.device.get_ref()
+                    ),
+                );
+            }
             continue;
         };
         if let Some(si) = set
@@ -509,7 +502,29 @@ pub(crate) fn validate_tune(
                 format!("analysis '{name}': start {s0} lies outside [{lo}, {hi}]"),
             );
         }
-        if let Ok(params) = devices[di].recipe.parameters(1.0)
+        let params = devices[di].recipe.parameters(1.0);
+        // Without a start the search starts from the device's own value: outside the bounds
+        // the run could not begin.
+        if start.is_none()
+            && lo < hi
+            && let Ok(params) = &params
+            && let Some(p) = params.iter().find(|p| p.name == *v.parameter.get_ref())
+            && !(lo..=hi).contains(&p.value)
+        {
+            use crate::diag::num;
+            d.at(
+                &v.parameter.span(),
+                format!(
+                    "analysis '{name}': the search would start from {}.{} = {} (the device's value), outside the bounds [{}, {}]: give start or widen the bounds",
+                    v.device.get_ref(),
+                    p.name,
+                    num(p.value),
+                    num(lo),
+                    num(hi)
+                ),
+            );
+        }
+        if let Ok(params) = &params
             && !params.iter().any(|p| p.name == *v.parameter.get_ref())
         {
             d.at(

@@ -32,9 +32,7 @@ pub(crate) fn validate_analyses(
                 format!("analysis '{name}' is defined twice"),
             );
         }
-        if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-            d.at(&a.name.span(), format!("analysis name '{name}' must be non-empty, without slashes, and not start with a dot (it names a file)"));
-        }
+        names::check_name(d, &a.name.span(), "analysis name", name);
         let load_cases: Vec<usize> = match &a.load_cases {
             None => (0..loads.len()).collect(),
             Some(list) => list

@@ -79,6 +79,33 @@ pub(crate) fn network_of(
     for e in elements {
         let e = e.get_ref();
         let en = e.name.get_ref().clone();
+        let mut bad = false;
+        for v in [
+            &e.mass_kg,
+            &e.stiffness_n_per_m,
+            &e.loss_factor,
+            &e.damping_n_s_per_m,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let x = *v.get_ref();
+            let problem = if x.is_finite() {
+                beyond_physics(x)
+            } else {
+                Some(format!("is {x}: it must be a finite number"))
+            };
+            if let Some(problem) = problem {
+                d.at(
+                    &v.span(),
+                    format!("device '{name}', element '{en}': the value {problem}"),
+                );
+                bad = true;
+            }
+        }
+        if bad {
+            continue;
+        }
         let num = |v: &Option<Spanned<f64>>| v.as_ref().map(|x| *x.get_ref());
         match e.kind.get_ref().as_str() {
             "mass" => {
@@ -143,6 +170,117 @@ pub(crate) fn network_of(
     Some((labels.to_vec(), internal, out))
 }
 
+/// The numbers of a device's `params`, each checked at its own place: a key the preset does not
+/// have (with the nearest known key), a value that is no finite number, a value outside the
+/// parameter's physical range. `None` after reporting a problem.
+fn device_params(dv: &DeviceSpec, preset: &str, d: &mut Diagnostics) -> Option<Vec<(String, f64)>> {
+    let name = dv.name.get_ref();
+    let presets = rotorvib_human::all_presets();
+    let descriptor = rotorvib_devices::find_preset(&presets, preset);
+    let mut ok = true;
+    let mut out = Vec::new();
+    for (k, v) in &dv.params {
+        let key = k.get_ref();
+        let known = descriptor.map(|p| (p, p.parameter(key)));
+        if let Some((p, None)) = known
+            && !p.open_parameters
+        {
+            let names: Vec<&str> = p.parameters.iter().map(|q| q.name).collect();
+            let hint = crate::diag::did_you_mean(key, &names)
+                .map(|m| format!(" (did you mean '{m}'?)"))
+                .unwrap_or_default();
+            d.at(
+                &k.span(),
+                format!(
+                    "device '{name}': the {preset} preset has no parameter '{key}'{hint}; its parameters: {}",
+                    names.join(", ")
+                ),
+            );
+            ok = false;
+            continue;
+        }
+        let x = match v.get_ref() {
+            toml::Value::Float(f) => Some(*f),
+            toml::Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        let Some(x) = x.filter(|x| x.is_finite()) else {
+            d.at(
+                &v.span(),
+                format!(
+                    "device '{name}': params.{key} must be a finite number, got {}",
+                    crate::diag::value_text(v.get_ref())
+                ),
+            );
+            ok = false;
+            continue;
+        };
+        if let Some(problem) = beyond_physics(x) {
+            d.at(
+                &v.span(),
+                format!("device '{name}': params.{key} {problem}"),
+            );
+            ok = false;
+            continue;
+        }
+        if let Some((_, Some(p))) = known
+            && !p.bounds.contains(x)
+        {
+            d.at(
+                &v.span(),
+                format!(
+                    "device '{name}': params.{key} is {}: {}",
+                    crate::diag::num(x),
+                    out_of_bounds(&p.bounds)
+                ),
+            );
+            ok = false;
+            continue;
+        }
+        out.push((key.clone(), x));
+    }
+    ok.then_some(out)
+}
+
+/// The magnitudes a device value may take, SI: from 10⁻³⁰ to 10³⁰ (or exactly 0). Beyond them
+/// the number is a unit slip or a hostile input, and the device's matrices would overflow
+/// (k/m, ω²m) into infinities that fail far from the line that caused them.
+pub(crate) const PHYSICAL_MAGNITUDE: (f64, f64) = (1e-30, 1e30);
+
+/// Why `x` cannot be a physical device value, or `None`.
+pub(crate) fn beyond_physics(x: f64) -> Option<String> {
+    let (lo, hi) = PHYSICAL_MAGNITUDE;
+    let a = x.abs();
+    if a > hi {
+        Some(format!(
+            "is {}: beyond any physical value (at most {} in magnitude, SI units): check the unit",
+            crate::diag::num(x),
+            crate::diag::num(hi)
+        ))
+    } else if a != 0.0 && a < lo {
+        Some(format!(
+            "is {}: below any physical value (at least {} in magnitude, or 0), SI units: check the unit",
+            crate::diag::num(x),
+            crate::diag::num(lo)
+        ))
+    } else {
+        None
+    }
+}
+
+/// What a value outside `b` must be instead, in words.
+fn out_of_bounds(b: &rotorvib_devices::Bounds) -> String {
+    use crate::diag::num;
+    match (b.min, b.max, b.lower_open) {
+        (0.0, f64::INFINITY, true) => "it must be positive".into(),
+        (0.0, f64::INFINITY, false) => "it must not be negative".into(),
+        (lo, f64::INFINITY, true) => format!("it must be above {}", num(lo)),
+        (lo, f64::INFINITY, false) => format!("it must be at least {}", num(lo)),
+        (lo, hi, true) => format!("it must lie in ({}, {}]", num(lo), num(hi)),
+        (lo, hi, false) => format!("it must lie in [{}, {}]", num(lo), num(hi)),
+    }
+}
+
 pub(crate) fn validate_devices(
     spec: &ScenarioSpec,
     ch: &PlantChannels,
@@ -152,7 +290,6 @@ pub(crate) fn validate_devices(
     let mut out = Vec::new();
     let mut names = HashSet::new();
     for dv in &spec.devices {
-        let span = dv.span();
         let dv = dv.get_ref();
         let name = dv.name.get_ref().clone();
         if !names.insert(name.clone()) {
@@ -177,7 +314,38 @@ pub(crate) fn validate_devices(
             },
             |a| a.get_ref().as_str(),
         ));
-        let params = table_numbers(&dv.params, &format!("device '{name}': params"), &span, d);
+        let Some(params) = device_params(dv, &preset, d) else {
+            // Reported at the faulty key or value; building would only add a second, false
+            // message (a missing key, a default).
+            continue;
+        };
+        if let Some(c) = &dv.cushion {
+            let c = c.get_ref();
+            let values = [
+                Some(&c.stiffness_n_per_m),
+                Some(&c.damping_n_s_per_m),
+                c.top_mass_kg.as_ref(),
+            ];
+            let mut bad = false;
+            for v in values.into_iter().flatten() {
+                let x = *v.get_ref();
+                let problem = if x.is_finite() {
+                    beyond_physics(x)
+                } else {
+                    Some(format!("is {x}: it must be a finite number"))
+                };
+                if let Some(problem) = problem {
+                    d.at(
+                        &v.span(),
+                        format!("device '{name}': the cushion's value {problem}"),
+                    );
+                    bad = true;
+                }
+            }
+            if bad {
+                continue;
+            }
+        }
         let cushion = dv.cushion.as_ref().map(|c| {
             let c = c.get_ref();
             CushionConfig {
@@ -304,6 +472,7 @@ pub(crate) fn validate_device_sets(
                 format!("device set '{name}' is defined twice"),
             );
         }
+        names::check_name(d, &s.name.span(), "device set name", &name);
         let mut members = Vec::new();
         for m in &s.devices {
             match devices.iter().position(|x| x.recipe.name == *m.get_ref()) {

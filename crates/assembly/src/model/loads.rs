@@ -26,6 +26,7 @@ pub(crate) fn validate_loads(
                 format!("load case '{}' is defined twice", l.name.get_ref()),
             );
         }
+        names::check_name(d, &l.name.span(), "load case name", l.name.get_ref());
         let omega = match (&l.per_rev, &l.freq_hz) {
             (Some(_), Some(f)) => {
                 d.at(
@@ -252,10 +253,17 @@ pub(crate) fn validate_parameter_costs(
             );
         }
         let Some(di) = devices.iter().position(|x| x.recipe.name == *dev) else {
-            d.at(
-                &c.device.span(),
-                format!("parameter cost: no device named '{dev}'"),
-            );
+            // A device that exists but failed its own validation was reported there.
+            if !spec
+                .devices
+                .iter()
+                .any(|x| x.get_ref().name.get_ref() == dev)
+            {
+                d.at(
+                    &c.device.span(),
+                    format!("parameter cost: no device named '{dev}'"),
+                );
+            }
             continue;
         };
         if devices[di].role == Role::Fixture {

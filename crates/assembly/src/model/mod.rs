@@ -19,7 +19,9 @@ use toml::Spanned;
 pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec};
 mod analyses;
 mod devices;
+mod files;
 mod loads;
+pub mod names;
 use crate::plant::*;
 use analyses::*;
 use devices::*;
@@ -176,6 +178,12 @@ pub struct Model {
     /// Plant states of flight-mechanics subsystems (interconnect plants): their poles are
     /// flight poles, reported apart from the elastic and device poles and out of the verdict.
     pub flight_states: Vec<std::ops::Range<usize>>,
+    /// Every data file the scenario reads (matrices, channel lists, structures and their
+    /// matrices), the scenario file itself not included: a run refuses a result folder that
+    /// holds any of them.
+    pub data_files: Vec<PathBuf>,
+    /// How the run's report is made (`[report]`).
+    pub report: crate::run::ReportOptions,
 }
 
 impl Model {
@@ -212,18 +220,8 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".into())
         });
-    if let Some(n) = &spec.name
-        && (n.get_ref().is_empty()
-            || n.get_ref().contains(['/', '\\'])
-            || n.get_ref().starts_with('.'))
-    {
-        d.at(
-            &n.span(),
-            format!(
-                "scenario name '{}' must be non-empty, without slashes and not start with a dot (it names the result folder)",
-                n.get_ref()
-            ),
-        );
+    if let Some(n) = &spec.name {
+        names::check_name(&mut d, &n.span(), "scenario name", n.get_ref());
     }
     let rotor = validate_rotor(&spec, &mut d);
     let built = build_plant(
@@ -248,6 +246,11 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         &devices,
         &mut d,
     );
+    names::check_output_collisions(&spec, &analyses, &load_cases, &mut d);
+    let report = validate_report(&spec, &mut d);
+    if let (Some(plant), true) = (&built.plant, d.is_empty()) {
+        check_sweeps_from_zero(&spec, &analyses, plant, built.rigid_rad_s, &mut d);
+    }
     let (Some(plant), true) = (built.plant, d.is_empty()) else {
         return Err(ScenarioError::Invalid {
             file: file.to_path_buf(),
@@ -272,7 +275,81 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         family: built.family,
         family_eval: built.family_eval,
         warnings: built.warnings,
+        data_files: files::data_files(&spec, &base),
+        report,
     })
+}
+
+/// A sweep that starts at 0 Hz on a plant with a pole at 0 (a free-free structure's rigid-body
+/// modes, an integrator) would stop at its first point: refused here, at the sweep's `freq_hz`,
+/// so that `check` says what `run` would. The plant's poles are computed only when some sweep
+/// starts at 0 Hz.
+fn check_sweeps_from_zero(
+    spec: &ScenarioSpec,
+    analyses: &[Analysis],
+    plant: &StateSpace,
+    rigid_rad_s: f64,
+    d: &mut Diagnostics,
+) {
+    let from_zero: Vec<&Analysis> = analyses
+        .iter()
+        .filter(|a| {
+            matches!(&a.kind, AnalysisKind::Sweep { omegas_rad_s, .. } if omegas_rad_s.first() == Some(&0.0))
+        })
+        .collect();
+    if from_zero.is_empty() {
+        return;
+    }
+    let Ok(poles) = rotorvib_ss::poles(plant) else {
+        return;
+    };
+    let zero = poles.iter().filter(|p| p.norm() < rigid_rad_s).count();
+    if zero == 0 {
+        return;
+    }
+    for a in from_zero {
+        let Some(span) = spec
+            .analyses
+            .iter()
+            .map(|s| s.get_ref())
+            .find(|s| s.name.get_ref() == &a.name)
+            .and_then(|s| s.freq_hz.as_ref().map(|f| f.span()))
+        else {
+            continue;
+        };
+        d.at(
+            &span,
+            format!(
+                "analysis '{}': the sweep starts at 0 Hz, where the plant has {zero} pole{} (rigid-body modes, below {} Hz): the response there is infinite; start the sweep above 0 Hz",
+                a.name,
+                if zero == 1 { "" } else { "s" },
+                crate::diag::num(rigid_rad_s / (2.0 * PI))
+            ),
+        );
+    }
+}
+
+fn validate_report(spec: &ScenarioSpec, d: &mut Diagnostics) -> crate::run::ReportOptions {
+    let mut opts = crate::run::ReportOptions::default();
+    if let Some(f) = spec
+        .report
+        .as_ref()
+        .and_then(|r| r.get_ref().significant_fraction.as_ref())
+    {
+        let x = *f.get_ref();
+        if (0.0..=1.0).contains(&x) {
+            opts.significant_fraction = x;
+        } else {
+            d.at(
+                &f.span(),
+                format!(
+                    "report.significant_fraction is {}: it must lie in [0, 1]",
+                    crate::diag::num(x)
+                ),
+            );
+        }
+    }
+    opts
 }
 
 pub(crate) fn positive_finite(d: &mut Diagnostics, v: &Spanned<f64>, what: &str) -> Option<f64> {

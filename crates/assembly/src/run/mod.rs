@@ -18,6 +18,9 @@ pub use crate::analysis::sweep::{SweepCurve, SweepData, SweepPeak, SweepSummary}
 pub use crate::analysis::tune::{TunedValue, TuningSummary};
 use crate::analysis::*;
 
+pub mod report;
+pub use report::{ReportItem, ReportOptions};
+
 /// A run that could not complete.
 #[derive(Debug, Error)]
 pub enum RunError {
@@ -111,8 +114,9 @@ pub struct RunOutput {
     pub summary: Summary,
     /// `(file name, table)` per analysis.
     pub tables: Vec<(String, CsvTable)>,
-    /// A terminal summary: one line per load case and device set.
-    pub lines: Vec<String>,
+    /// The report for people (the binary formats it): warnings, one item per harmonic record
+    /// and tuning, one per analysis of the other kinds.
+    pub report: Vec<ReportItem>,
     /// The complex responses of every sweep analysis, in file order (for plots and UFF files).
     pub sweeps: Vec<SweepData>,
 }
@@ -184,11 +188,14 @@ pub fn run_with_progress(
             analyses: Vec::new(),
         },
         tables: Vec::new(),
-        lines: Vec::new(),
+        report: Vec::new(),
         sweeps: Vec::new(),
     };
-    out.lines
-        .extend(model.warnings.iter().map(|w| format!("warning: {w}")));
+    out.report
+        .extend(model.warnings.iter().map(|w| ReportItem::Warning {
+            analysis: None,
+            message: w.clone(),
+        }));
     let analyses = model.analyses.clone();
     for (index, a) in analyses.iter().enumerate() {
         let steps = match &a.kind {
@@ -204,7 +211,7 @@ pub fn run_with_progress(
             name: &a.name,
             steps,
         });
-        let table_name = format!("{}.csv", a.name);
+        let table_name = crate::model::names::table_file_name(&a.name);
         let mut summary = AnalysisSummary {
             name: a.name.clone(),
             kind: a.kind.name().into(),
@@ -232,8 +239,42 @@ pub fn run_with_progress(
         if !matches!(a.kind, AnalysisKind::Sweep { .. }) {
             progress(Progress::Step { n: 1 });
         }
+        report::items_for(model, index, &summary, &model.report, &mut out.report);
+        if let AnalysisKind::Tune(t) = &a.kind
+            && t.robust.is_some()
+        {
+            robust_at_nominal(model, a, t.set, &frf, &built, &mut out.report)?;
+        }
         out.summary.analyses.push(summary);
         out.tables.push((table_name, table));
     }
     Ok(out)
+}
+
+/// A robust tuning trades the nominal speed for the band: when the tuned set is worse than no
+/// device at the nominal speed (PI > 0 there), the report says so.
+fn robust_at_nominal(
+    model: &Model,
+    a: &crate::model::Analysis,
+    set: usize,
+    frf: &FrequencyResponse,
+    built: &Built,
+    out: &mut Vec<ReportItem>,
+) -> Result<(), RunError> {
+    let at_nominal = crate::model::Analysis {
+        name: a.name.clone(),
+        kind: AnalysisKind::Harmonic,
+        load_cases: a.load_cases.clone(),
+        device_sets: vec![set],
+    };
+    let (records, _) = harmonic(model, &at_nominal, frf, built)?;
+    for r in records.iter().filter(|r| r.pi_percent > 0.0) {
+        out.push(ReportItem::WorseAtNominal {
+            analysis: a.name.clone(),
+            device_set: model.device_sets[set].name.clone(),
+            load_case: r.load_case.clone(),
+            pi_percent: r.pi_percent,
+        });
+    }
+    Ok(())
 }
