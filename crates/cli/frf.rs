@@ -9,8 +9,17 @@ use rotorvib_ss::{
     Channel, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, Parallelism, Quantity, SsError,
     StateSpace,
 };
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// A line for standard output, collected and printed at the end through
+/// [`crate::output::print`], so that a closed pipe ends the command quietly.
+macro_rules! out {
+    ($s:expr, $($t:tt)*) => {
+        let _ = writeln!($s, $($t)*);
+    };
+}
 
 /// Arguments of `rotorvib frf`.
 #[derive(Debug, Args)]
@@ -177,6 +186,7 @@ pub fn parse_grid(spec: &str, log: bool) -> Result<Vec<f64>> {
     if n == 0 {
         bail!("--freq-hz: N must be at least 1");
     }
+    rotorvib_ss::check_frequency_points(n, 1, 1).map_err(|e| anyhow!("--freq-hz: {e}"))?;
     if n > 1 && hi <= lo {
         bail!("--freq-hz: the range {lo}..{hi} Hz is empty (HI must exceed LO for N > 1)");
     }
@@ -264,9 +274,7 @@ pub fn run(args: &FrfArgs) -> Result<()> {
         })?;
         FrfOptions::forced(p)
     };
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
+    crate::output::threads(args.threads)?;
     let npy = match args.format.as_str() {
         "csv" => false,
         "npy" => true,
@@ -308,9 +316,9 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     };
     let sys = sys.with_channels(inputs, outputs)?;
 
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = crate::output::threads(args.threads)?;
+    rotorvib_ss::check_frequency_points(omegas.len(), sys.n_outputs(), sys.n_inputs())
+        .map_err(|e| anyhow!("{} frequencies: {e}", omegas.len()))?;
     let t0 = Instant::now();
     let frf = FrequencyResponse::prepare(&sys, &path_choice.with_band(&omegas))?;
     let t_prep = t0.elapsed().as_secs_f64();
@@ -333,12 +341,12 @@ pub fn run(args: &FrfArgs) -> Result<()> {
         write_csv(&args.out, &sys, &grid)?;
     }
     let t_write = t2.elapsed().as_secs_f64();
-    report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
-    println!("time: writing {:.3} ms", t_write * 1e3);
+    let mut s = report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
+    out!(s, "time: writing {:.3} ms", t_write * 1e3);
     if npy {
-        println!("wrote {}", omega_path(&args.out).display());
+        out!(s, "wrote {}", omega_path(&args.out).display());
     }
-    Ok(())
+    crate::output::print(&s)
 }
 
 fn write_npy(path: &Path, omega_path: &Path, grid: &FrfGrid) -> Result<()> {
@@ -392,32 +400,39 @@ fn report(
     t_sweep: f64,
     threads: usize,
     out: &Path,
-) {
+) -> String {
+    let mut s = String::new();
     let rep = frf.report();
-    println!(
+    out!(
+        s,
         "plant: {} states, {} inputs, {} outputs; {} frequencies",
         sys.n_states(),
         sys.n_inputs(),
         sys.n_outputs(),
         grid.omegas_rad_s().len()
     );
-    println!("path: {}", path_line(rep));
+    out!(s, "path: {}", path_line(rep));
     for c in &rep.refused {
-        println!("  refused {}: {}", c.path.name(), check_line(c));
+        out!(s, "  refused {}: {}", c.path.name(), check_line(c));
     }
     if let Some(why) = &rep.fallback_reason {
-        println!("  (left the eigen path: {why})");
+        out!(s, "  (left the eigen path: {why})");
     }
-    println!(
+    out!(
+        s,
         "time: preparation {:.3} ms, sweep {:.3} ms on {threads} thread{}",
         t_prep * 1e3,
         t_sweep * 1e3,
         if threads == 1 { "" } else { "s" }
     );
-    println!();
-    println!(
+    out!(s, "");
+    out!(
+        s,
         "{:<24} {:<24} {:>14} {:>12}",
-        "output", "input", "peak |G|", "at Hz"
+        "output",
+        "input",
+        "peak |G|",
+        "at Hz"
     );
     let nf = grid.omegas_rad_s().len();
     for (i, o) in sys.outputs().iter().enumerate() {
@@ -431,18 +446,24 @@ fn report(
                 }
             }
             let f_hz = grid.omegas_rad_s()[at] / (2.0 * std::f64::consts::PI);
-            println!(
+            out!(
+                s,
                 "{:<24} {:<24} {:>14.6e} {:>12.4}",
-                o.name, u.name, best, f_hz
+                o.name,
+                u.name,
+                best,
+                f_hz
             );
         }
     }
-    println!();
-    println!(
+    out!(s, "");
+    out!(
+        s,
         "wrote {} ({} rows)",
         out.display(),
         nf * sys.n_outputs() * sys.n_inputs()
     );
+    s
 }
 
 /// `eigen, check error 3.1e-12 of the channel peak (tolerance 1e-9) at 9 frequencies …`.

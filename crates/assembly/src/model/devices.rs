@@ -314,11 +314,10 @@ pub(crate) fn validate_devices(
             },
             |a| a.get_ref().as_str(),
         ));
-        let Some(params) = device_params(dv, &preset, d) else {
-            // Reported at the faulty key or value; building would only add a second, false
-            // message (a missing key, a default).
-            continue;
-        };
+        // A faulty key or value is reported at its place; the device is then not built, which
+        // would only add a second, false message (a missing key, a default).
+        let params = device_params(dv, &preset, d);
+        let mut cushion_ok = true;
         if let Some(c) = &dv.cushion {
             let c = c.get_ref();
             let values = [
@@ -343,7 +342,7 @@ pub(crate) fn validate_devices(
                 }
             }
             if bad {
-                continue;
+                cushion_ok = false;
             }
         }
         let cushion = dv.cushion.as_ref().map(|c| {
@@ -405,6 +404,9 @@ pub(crate) fn validate_devices(
             network_of(dv, &labels, d)
         } else {
             None
+        };
+        let (Some(params), true) = (params, cushion_ok) else {
+            continue;
         };
         let recipe = DeviceRecipe {
             name: name.clone(),
