@@ -190,6 +190,16 @@ pub fn num(x: f64) -> String {
     }
 }
 
+/// `x` rounded to 12 significant digits: a grid point or a range end as the user means it
+/// (297, not 296.99999999999994 after a trip through rad/s); the change is below 10⁻¹² relative.
+pub fn as_meant(x: f64) -> f64 {
+    if x.is_finite() {
+        format!("{x:.11e}").parse().unwrap_or(x)
+    } else {
+        x
+    }
+}
+
 /// A TOML value as a message shows it: numbers by [`num`], other values in TOML syntax.
 pub fn value_text(v: &toml::Value) -> String {
     match v {

@@ -73,12 +73,12 @@ pub(crate) fn rpm(
         // significant digits: 297 rpm prints as 297, not 296.99999999999994 (Ω₀ went through
         // rad/s and the band's fraction is not a binary number); the change is below 10⁻¹²
         // relative, far under any physical meaning.
-        let rpm0 = as_meant(omega0 * 30.0 / PI);
+        let rpm0 = crate::diag::as_meant(omega0 * 30.0 / PI);
         for k in 0..samples {
             let step = (2 * k) as f64 - (samples - 1) as f64;
-            let rpm = as_meant(rpm0 * (1.0 + halfwidth * step / (samples - 1) as f64));
+            let rpm = crate::diag::as_meant(rpm0 * (1.0 + halfwidth * step / (samples - 1) as f64));
             let omega_rotor = rpm * PI / 30.0;
-            let freq_hz = as_meant(per_rev * rpm / 60.0);
+            let freq_hz = crate::diag::as_meant(per_rev * rpm / 60.0);
             let om = 2.0 * PI * freq_hz;
             // Devices that turn with the rotor follow its speed.
             for d in built.devices.iter_mut().flatten() {
@@ -160,11 +160,6 @@ pub(crate) fn rpm(
         }
     }
     Ok((records, table))
-}
-
-/// `x` rounded to 12 significant digits: a grid point as the user means it.
-fn as_meant(x: f64) -> f64 {
-    format!("{x:.11e}").parse().unwrap_or(x)
 }
 
 /// The kind's own keys, validated.

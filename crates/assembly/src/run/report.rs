@@ -10,6 +10,7 @@
 use crate::analysis::harmonic::HarmonicRecord;
 use crate::analysis::stability::StabilitySummary;
 use crate::analysis::tune::TunedValue;
+use crate::diag::as_meant;
 use crate::model::{AnalysisKind, Model};
 use crate::run::AnalysisSummary;
 use rotorvib_ss::Quantity;
@@ -196,7 +197,7 @@ pub struct BandLine {
     pub analysis: String,
     /// Load case.
     pub load_case: String,
-    /// Device set (the treatments joined by `+`).
+    /// Device-set name.
     pub device_set: String,
     /// What the band runs over (`rpm` or the parameter's name) and its ends.
     pub over: (String, f64, f64),
@@ -286,7 +287,7 @@ pub(crate) fn items_for(
             });
         out.push(ReportItem::Sweep(SweepLine {
             analysis: a.name.clone(),
-            freq_hz: (sw.freq_lo_hz, sw.freq_hi_hz),
+            freq_hz: (as_meant(sw.freq_lo_hz), as_meant(sw.freq_hi_hz)),
             points: sw.points,
             largest,
         }));
@@ -366,10 +367,29 @@ pub(crate) fn items_for(
                 None => groups.push((lc, dev, vec![(x, pi)])),
             }
         }
+        // Per load case the records come nominal first, then the analysis' device sets in
+        // order: the k-th other group of a load case is its k-th set.
+        let set_names: Vec<&str> = a
+            .device_sets
+            .iter()
+            .map(|&i| model.device_sets[i].name.as_str())
+            .collect();
+        let mut seen: Vec<(&str, usize)> = Vec::new();
         for (lc, dev, points) in groups {
             if dev == "nominal" {
                 continue;
             }
+            let k = match seen.iter_mut().find(|x| x.0 == lc) {
+                Some(x) => {
+                    x.1 += 1;
+                    x.1
+                }
+                None => {
+                    seen.push((lc, 0));
+                    0
+                }
+            };
+            let dev = set_names.get(k).map_or(dev, |n| n.to_string());
             let lo = points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
             let hi = points.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
             let worst = points
