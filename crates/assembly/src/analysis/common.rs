@@ -242,16 +242,6 @@ pub(crate) fn index_of(
     performance_index(w, &r, &[1.0], z0, z, &g).map_err(|source| objective_err(a, source))
 }
 
-pub(crate) fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let mut t: String = s.chars().take(n - 1).collect();
-        t.push('…');
-        t
-    }
-}
-
 pub(crate) fn band_fraction(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -> Option<f64> {
     match &a.speed_band_percent {
         None => Some(0.05),

@@ -67,10 +67,17 @@ pub(crate) fn rpm(
         let lc = &model.load_cases[lci];
         let per_rev = lc.omega_rad_s / omega0;
         let w = load_vector(lc, model.plant.n_inputs());
+        // The grid is laid out in rpm, the unit it is printed in, and each point rounded to 12
+        // significant digits: 297 rpm prints as 297, not 296.99999999999994 (Ω₀ went through
+        // rad/s and the band's fraction is not a binary number); the change is below 10⁻¹²
+        // relative, far under any physical meaning.
+        let rpm0 = crate::diag::as_meant(omega0 * 30.0 / PI);
         for k in 0..samples {
-            let omega_rotor =
-                omega0 * (1.0 - halfwidth + 2.0 * halfwidth * k as f64 / (samples - 1) as f64);
-            let om = per_rev * omega_rotor;
+            let step = (2 * k) as f64 - (samples - 1) as f64;
+            let rpm = crate::diag::as_meant(rpm0 * (1.0 + halfwidth * step / (samples - 1) as f64));
+            let omega_rotor = rpm * PI / 30.0;
+            let freq_hz = crate::diag::as_meant(per_rev * rpm / 60.0);
+            let om = 2.0 * PI * freq_hz;
             // Devices that turn with the rotor follow its speed.
             for (i, d) in built.devices.iter_mut().enumerate() {
                 let Some(d) = d else { continue };
@@ -92,12 +99,11 @@ pub(crate) fn rpm(
                 .map_err(|e| loop_err(a, e))?;
             let w_sensors = sensor_weights_at(model, om, a)?;
             let mut push = |label: String, v: IndexValue| {
-                let rpm = omega_rotor * 60.0 / (2.0 * PI);
                 table.rows.push(vec![
                     CsvCell::Text(lc.name.clone()),
                     CsvCell::Text(label.clone()),
                     CsvCell::Real(rpm),
-                    CsvCell::Real(om / (2.0 * PI)),
+                    CsvCell::Real(freq_hz),
                     CsvCell::Real(v.j),
                     CsvCell::Real(v.j0),
                     CsvCell::Real(v.pi_percent),
@@ -106,7 +112,7 @@ pub(crate) fn rpm(
                     load_case: lc.name.clone(),
                     devices: label,
                     rpm,
-                    freq_hz: om / (2.0 * PI),
+                    freq_hz,
                     j: v.j,
                     j0: v.j0,
                     pi_percent: v.pi_percent,

@@ -426,32 +426,6 @@ impl ExportSummary {
     }
 }
 
-/// The run's lines about a structure plant's export: its size and, at each frequency
-/// checked, its truncation error against the full model.
-pub fn export_lines(s: &ExportSummary) -> Vec<String> {
-    let mut lines = vec![format!(
-        "structure plant: {} modes{}{}",
-        s.modes,
-        if s.residual_pseudo_modes > 0 {
-            format!(" + {} residual pseudo-modes", s.residual_pseudo_modes)
-        } else {
-            String::new()
-        },
-        if s.damping_matrix {
-            ", full modal damping matrix (discrete dampers)"
-        } else {
-            ""
-        }
-    )];
-    for t in &s.truncation_error {
-        lines.push(format!(
-            "structure plant: truncation error at {:.4} Hz against the full model: {:.3e} (largest entry {:.3e})",
-            t.freq_hz, t.rel_error, t.max_entry_rel_error
-        ));
-    }
-    lines
-}
-
 /// Which components are reduced when the system is built.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reduction {

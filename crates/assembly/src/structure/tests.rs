@@ -438,9 +438,7 @@ fn bushing_damping_and_residual_vectors_reach_the_plant() {
     assert!(summary.damping_matrix);
     // The pseudo-mode spans the truncated x mode exactly: the x response is complete.
     assert!(summary.truncation_error[0].rel_error < 1e-9, "{summary:?}");
-    let lines = export_lines(&summary);
-    assert!(lines[0].contains("+ 1 residual pseudo-modes"), "{lines:?}");
-    assert!(lines[1].contains("25.0000 Hz"), "{lines:?}");
+    assert_eq!(summary.truncation_error[0].freq_hz, 25.0);
     // Without residual vectors the truncated x mode is missing from the response.
     let plain = load(&PAIR_WITH_DAMPER.replace("residual_vectors = true", "")).unwrap();
     let mp = export_structure(&plain, &[25.0]).unwrap();
