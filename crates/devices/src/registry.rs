@@ -205,7 +205,7 @@ pub enum PresetError {
         b: &'static str,
     },
     /// A value outside its physical range.
-    #[error("the {preset} preset: params.{key} = {value} is {reason}")]
+    #[error("the {preset} preset: params.{key} is {value}, {reason}")]
     OutOfRange {
         /// The preset.
         preset: &'static str,
@@ -278,12 +278,12 @@ impl PresetDescriptor {
         for (k, v) in input.params {
             match self.parameter(k) {
                 Some(p) => {
-                    if let Err(e) = p.bounds.check(p.name, *v) {
+                    if p.bounds.check(p.name, *v).is_err() {
                         return Err(PresetError::OutOfRange {
                             preset,
                             key: p.name,
                             value: *v,
-                            reason: e.to_string(),
+                            reason: range_reason(&p.bounds, *v),
                         });
                     }
                 }
@@ -372,6 +372,22 @@ impl PresetDescriptor {
                 key: name.into(),
             }),
         }
+    }
+}
+
+/// Why `value` lies outside `b`, in the words a reader of the scenario expects.
+fn range_reason(b: &Bounds, value: f64) -> String {
+    if b.min == 0.0 && value < 0.0 {
+        "it must not be negative".into()
+    } else if b.min == 0.0 && b.lower_open && value == 0.0 {
+        "it must be positive".into()
+    } else {
+        format!(
+            "it must lie in {}{}, {}]",
+            if b.lower_open { "(" } else { "[" },
+            b.min,
+            b.max
+        )
     }
 }
 
