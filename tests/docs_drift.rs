@@ -9,7 +9,9 @@
 //!   every `--flag` it shows is one that `rotorvib <sub> --help` lists.
 //!
 //! The tables of docs/examples.md copied from a run of scenarios/generic-5-blade.toml are
-//! compared with a fresh run's summary.json (PI to the two decimals shown, the added mass).
+//! compared with a fresh run's summary.json (PI to the two decimals shown, the added mass), and
+//! the peak table of docs/cli.md's `rotorvib frf` example with the same command's fresh output
+//! (every row shown, as text).
 //! Nothing compares timings: the shown commands' output is not compared as text.
 
 use std::path::{Path, PathBuf};
@@ -231,4 +233,73 @@ fn the_example_tables_match_a_fresh_run() {
         }
     }
     assert_eq!(checked, 8, "both tables of four sets were compared");
+}
+
+/// The `rotorvib frf` example of docs/cli.md: its command (with its `\` continuation lines) and
+/// the rows of the peak table it shows, `output input peak at_hz`.
+fn cli_frf_example(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let start = text
+        .find("$ rotorvib frf ")
+        .expect("docs/cli.md shows a frf run");
+    let mut command = String::new();
+    let mut lines = text[start..].lines();
+    for line in lines.by_ref() {
+        let l = line.trim().strip_prefix("$ ").unwrap_or(line.trim());
+        match l.strip_suffix('\\') {
+            Some(head) => {
+                command.push_str(head);
+                command.push(' ');
+            }
+            None => {
+                command.push_str(l);
+                break;
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    let mut in_table = false;
+    for line in lines {
+        if line.starts_with("```") {
+            break;
+        }
+        if line.starts_with("output ") && line.contains("peak |G|") {
+            in_table = true;
+            continue;
+        }
+        if in_table {
+            rows.push(line.split_whitespace().map(String::from).collect());
+        }
+    }
+    let args = command
+        .split_whitespace()
+        .skip(1) // `rotorvib`
+        .map(String::from)
+        .collect();
+    (args, rows)
+}
+
+#[test]
+fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
+    let text = std::fs::read_to_string(repo().join("docs/cli.md")).unwrap();
+    let (mut args, rows) = cli_frf_example(&text);
+    assert!(!rows.is_empty(), "docs/cli.md shows peak rows");
+    // Same command, its output file in a temporary folder instead of results/.
+    let work = tempfile::tempdir().unwrap();
+    let at = args.iter().position(|a| a == "--out").expect("--out shown");
+    args[at + 1] = work.path().join("frf.csv").to_string_lossy().into_owned();
+    let o = bin().args(&args).current_dir(repo()).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for row in &rows {
+        let fresh: Vec<&str> = stdout
+            .lines()
+            .map(|l| l.split_whitespace().collect::<Vec<_>>())
+            .find(|w| w.len() == row.len() && w[0] == row[0] && w[1] == row[1])
+            .unwrap_or_else(|| panic!("no peak row {} / {} in:\n{stdout}", row[0], row[1]));
+        assert_eq!(
+            fresh, *row,
+            "docs/cli.md frf peak row {} / {}",
+            row[0], row[1]
+        );
+    }
 }
