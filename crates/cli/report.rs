@@ -231,6 +231,7 @@ pub fn report_lines(items: &[ReportItem]) -> Vec<String> {
                         .join(", ")
                 ),
             ),
+            ReportItem::Text(t) => Row::Warning(t.clone()),
             ReportItem::StructurePlant(s) => Row::Warning(structure_lines(s).join("\n")),
             ReportItem::Modes(m) => Row::Wide(
                 m.analysis.clone(),
@@ -291,7 +292,11 @@ fn structure_lines(s: &rotorvib_assembly::structure::ExportSummary) -> Vec<Strin
         if s.residual_pseudo_modes > 0 {
             format!(
                 " + {}",
-                counted(s.residual_pseudo_modes, "residual pseudo-mode", "residual pseudo-modes")
+                counted(
+                    s.residual_pseudo_modes,
+                    "residual pseudo-mode",
+                    "residual pseudo-modes"
+                )
             )
         } else {
             String::new()

@@ -210,7 +210,7 @@ pub fn run_shard(
             st.name, st.start, st.end, st.samples
         ));
     }
-    for l in &output.lines {
+    for l in crate::report::report_lines(&output.report) {
         s.push_str(&format!("  {l}\n"));
     }
     Ok(s)

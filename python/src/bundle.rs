@@ -62,8 +62,8 @@ pub(crate) fn collect(scenario: &Path) -> Result<Vec<PathBuf>, String> {
         strings(&toml::Value::Table(value), &mut found);
         let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
         for s in found {
-            let (p, _) = rotorvib_assembly::structure::split_matrix_source(&s);
-            if p.is_empty() || p.contains('\n') {
+            let p = rotorvib_io::matrix_file(&s);
+            if p.as_os_str().is_empty() || s.contains('\n') {
                 continue;
             }
             let candidate = base.join(p);

@@ -83,7 +83,7 @@ pub use op4::{
     read_op4, read_op4_full, read_op4_matrix, read_op4_matrix_sparse, write_op4, write_op4_sparse,
 };
 pub use source::{
-    MATRIX_FORMATS, MatrixFormat, MatrixFormatInfo, MatrixSource, MatrixSourceError,
+    MATRIX_FORMATS, MatrixFormat, MatrixFormatInfo, MatrixSource, MatrixSourceError, matrix_file,
     matrix_source_help,
 };
 pub use sparse::{csc_from_triplets, read_sparse_real};

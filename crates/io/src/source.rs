@@ -130,6 +130,12 @@ pub struct MatrixSource {
     pub name: Option<String>,
 }
 
+/// The file a matrix reference names (`k.op4:NAME` → `k.op4`); a reference that does not parse
+/// as one names itself.
+pub fn matrix_file(spec: &str) -> PathBuf {
+    MatrixSource::parse(spec).map_or_else(|_| PathBuf::from(spec), |m| m.path)
+}
+
 impl MatrixSource {
     /// Parses `file.mtx`, `file.op4:NAME` or `file.mat:NAME` (the format from the ending,
     /// case-insensitive).

@@ -793,3 +793,14 @@ pub(crate) fn validate(
         iterations: iterations?,
     }))
 }
+
+/// `s` cut to `n` characters, the last one an ellipsis when cut.
+fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        let mut t: String = s.chars().take(n - 1).collect();
+        t.push('…');
+        t
+    }
+}

@@ -245,7 +245,10 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::HarmonicControl(spec) => {
-            let (records, table) = harmonic_control(model, a, spec, frf, built, &mut out.lines)?;
+            let mut lines = Vec::new();
+            let (records, table) = harmonic_control(model, a, spec, frf, built, &mut lines)?;
+            out.report
+                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
             summary.control = Some(records);
             table
         }
@@ -255,7 +258,10 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Study(s) => {
-            let (r, table) = run_study(model, a, s, studies, &mut out.lines)?;
+            let mut lines = Vec::new();
+            let (r, table) = run_study(model, a, s, studies, &mut lines)?;
+            out.report
+                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
             summary.study = Some(r);
             table
         }

@@ -108,9 +108,6 @@ pub(crate) fn parameter_study(
                 }
                 let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z[0])?;
                 let (j, j0, pi) = (value.j, value.j0, value.pi_percent);
-                if pi > worst_pi[ci].0 {
-                    worst_pi[ci] = (pi, v);
-                }
                 let label = if c.label.is_empty() {
                     "nominal".to_string()
                 } else {

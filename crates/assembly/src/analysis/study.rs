@@ -466,8 +466,7 @@ impl StudyPlan {
             _ => self.wrapped.clone(),
         };
         let built = Built::new(&model).map_err(|e| fail(&e))?;
-        let (records, _) =
-            harmonic(&model, &eval, frf, &built, &mut lines).map_err(|e| fail(&e))?;
+        let (records, _) = harmonic(&model, &eval, frf, &built).map_err(|e| fail(&e))?;
         let r = records
             .into_iter()
             .next()

@@ -4,7 +4,8 @@
 //! replace or remove its own input.
 
 use crate::schema::{PlantSpec, ScenarioSpec};
-use crate::structure::{StructureSpec, split_matrix_source};
+use crate::structure::StructureSpec;
+use rotorvib_io::matrix_file;
 use std::path::{Path, PathBuf};
 
 /// Every data file `spec` names, relative paths resolved against `base` (the scenario's folder),
@@ -24,7 +25,7 @@ pub(crate) fn data_files(spec: &ScenarioSpec, base: &Path) -> Vec<PathBuf> {
 
 fn plant_files(p: &PlantSpec, base: &Path, out: &mut Vec<PathBuf>) {
     for m in [&p.a, &p.b, &p.c, &p.d].into_iter().flatten() {
-        out.push(base.join(split_matrix_source(m.get_ref()).0));
+        out.push(base.join(matrix_file(m.get_ref())));
     }
     for f in [&p.mat, &p.inputs_file, &p.outputs_file]
         .into_iter()
@@ -58,7 +59,7 @@ fn structure_files(file: &Path, out: &mut Vec<PathBuf>) {
     for c in &spec.components {
         let c = c.get_ref();
         for m in [&c.k, &c.m].into_iter().flatten() {
-            out.push(base.join(split_matrix_source(m.get_ref()).0));
+            out.push(base.join(matrix_file(m.get_ref())));
         }
         if let Some(map) = &c.dof_map {
             out.push(base.join(map.get_ref()));

@@ -85,6 +85,9 @@ pub enum ReportItem {
     /// A structure plant's export: modes kept, residual pseudo-modes, damping matrix and the
     /// truncation error at N_b/rev against the full model.
     StructurePlant(crate::structure::ExportSummary),
+    /// A line already in words, for the kinds without a typed line yet (harmonic control,
+    /// study).
+    Text(String),
 }
 
 /// The worst significant channel of a harmonic record.
