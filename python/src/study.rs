@@ -107,7 +107,7 @@ fn local_rows(plan: &StudyPlan, abandoned: &AtomicBool) -> Result<Vec<StudyRow>,
     let mut start = 0;
     while start < n {
         if abandoned.load(Ordering::SeqCst) {
-            return Err(RunError::Objective {
+            return Err(RunError::Study {
                 analysis: plan.name().to_string(),
                 reason: "interrupted".into(),
             });
@@ -217,7 +217,7 @@ pub fn run_with_rows(
             got.map_err(|e| {
                 let reason = e.to_string();
                 *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                RunError::Objective {
+                RunError::Study {
                     analysis: plan.name().to_string(),
                     reason,
                 }
