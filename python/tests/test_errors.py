@@ -21,7 +21,7 @@ SCENARIO_CASES = [
     ("unknown-load-channel", 23, 23, "no plant input named 'hub.fx'"),
     ("nan-amplitude", 23, 45, "amplitude must be finite and non-negative, got NaN"),
     ("device-unknown-channel", 30, 25, "no plant output named 'seat.ax'"),
-    ("negative-mass", 28, 8, "mass_kg is -20, it must not be negative"),
+    ("negative-mass", 31, 22, "params.mass_kg is -20: it must be positive"),
     # Matrix files: the scenario's key, and the matrix file with its own line.
     ("mm-nan", 9, 5, "mm-nan/B.mtx: line 9: non-finite value `NaN`"),
     ("mm-truncated", 8, 5, "mm-truncated/A.mtx: line 51: file ends after 47 of 100 entries"),
@@ -112,7 +112,7 @@ def test_device_errors():
         rotorvib.Device("msb", {"beater_mass_kg": 1.0})
     with pytest.raises(rotorvib.DeviceError, match="params.spring_stiffness_n_per_m"):
         rotorvib.Device("msa", {"beater_mass_kg": 1.0}, axis="strut1")
-    with pytest.raises(rotorvib.DeviceError, match="beater_mass_kg = -1"):
+    with pytest.raises(rotorvib.DeviceError, match="beater_mass_kg is -1, it must not be negative"):
         rotorvib.Device("msa", {"beater_mass_kg": -1.0, "spring_stiffness_n_per_m": 1e5}, axis="strut1")
     with pytest.raises(rotorvib.DeviceError, match="no parameter 'mass'"):
         rotorvib.Device("msa", {"mass": 1.0, "spring_stiffness_n_per_m": 1e5})
