@@ -45,6 +45,18 @@ pub(crate) fn fmt_real(out: &mut String, v: f64) {
     out.push_str(trim_real(buf.format_finite(v)));
 }
 
+/// `v` is finite: a non-finite value has no CSV spelling.
+fn finite(v: f64) -> std::io::Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("the non-finite value {v} has no CSV spelling"),
+        ))
+    }
+}
+
 fn trim_real(s: &str) -> &str {
     s.strip_suffix(".0").unwrap_or(s)
 }
@@ -111,15 +123,9 @@ impl<W: std::io::Write> CsvWriter<W> {
     /// # Errors
     /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
     pub fn real(&mut self, v: f64) -> std::io::Result<()> {
-        if !v.is_finite() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("the non-finite value {v} has no CSV spelling"),
-            ));
-        }
+        finite(v)?;
         self.sep();
-        let mut buf = ryu::Buffer::new();
-        self.line.push_str(trim_real(buf.format_finite(v)));
+        fmt_real(&mut self.line, v);
         Ok(())
     }
 
@@ -205,12 +211,7 @@ impl CsvCellText {
     /// # Errors
     /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
     pub fn real(v: f64) -> std::io::Result<Self> {
-        if !v.is_finite() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("the non-finite value {v} has no CSV spelling"),
-            ));
-        }
+        finite(v)?;
         let mut t = String::new();
         fmt_real(&mut t, v);
         Ok(CsvCellText(t))
@@ -236,12 +237,7 @@ impl CsvRows {
     /// # Errors
     /// [`std::io::ErrorKind::InvalidData`] for a non-finite value.
     pub fn real(&mut self, v: f64) -> std::io::Result<()> {
-        if !v.is_finite() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("the non-finite value {v} has no CSV spelling"),
-            ));
-        }
+        finite(v)?;
         self.sep();
         fmt_real(&mut self.text, v);
         Ok(())
