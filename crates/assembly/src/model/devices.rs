@@ -90,11 +90,7 @@ pub(crate) fn network_of(
         .flatten()
         {
             let x = *v.get_ref();
-            let problem = if x.is_finite() {
-                beyond_physics(x)
-            } else {
-                Some(format!("is {x}: it must be a finite number"))
-            };
+            let problem = value_problem(x);
             if let Some(problem) = problem {
                 d.at(
                     &v.span(),
@@ -251,6 +247,15 @@ fn device_params(dv: &DeviceSpec, preset: &str, d: &mut Diagnostics) -> Option<V
 /// (k/m, ω²m) into infinities that fail far from the line that caused them.
 pub(crate) const PHYSICAL_MAGNITUDE: (f64, f64) = (1e-30, 1e30);
 
+/// Why `x` cannot be a device value: not a finite number, or beyond physics; `None` if it can.
+fn value_problem(x: f64) -> Option<String> {
+    if x.is_finite() {
+        beyond_physics(x)
+    } else {
+        Some(format!("is {x}: it must be a finite number"))
+    }
+}
+
 /// Why `x` cannot be a physical device value, or `None`.
 pub(crate) fn beyond_physics(x: f64) -> Option<String> {
     let (lo, hi) = PHYSICAL_MAGNITUDE;
@@ -326,11 +331,7 @@ pub(crate) fn validate_devices(
             let mut bad = false;
             for v in values.into_iter().flatten() {
                 let x = *v.get_ref();
-                let problem = if x.is_finite() {
-                    beyond_physics(x)
-                } else {
-                    Some(format!("is {x}: it must be a finite number"))
-                };
+                let problem = value_problem(x);
                 if let Some(problem) = problem {
                     d.at(
                         &v.span(),
