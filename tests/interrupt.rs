@@ -5,6 +5,10 @@
 //! is being written. It must exit with status 130, leave no temporary folder or lock file, and
 //! leave the previous results byte for byte as they were. A run killed with SIGKILL cannot
 //! clean up: the next run of the same destination removes what it left.
+//!
+//! The signal handler's request is the library's cancellation (`rotorvib_assembly::cancel`),
+//! which the analyses read between evaluations: the last test requests it from a run in flight
+//! in this process and sees the analysis stop.
 #![cfg(unix)]
 
 use std::collections::BTreeMap;
@@ -219,4 +223,51 @@ fn child_running(child: &Child) -> bool {
             .map(|s| s.success())
             .unwrap_or(false),
     }
+}
+
+/// A robust tuning of minutes, cancelled soon after it starts, returns `RunError::Cancelled`
+/// naming it within seconds (every objective evaluation left costs nothing), and the next run
+/// after `reset` computes.
+#[test]
+fn a_cancelled_run_stops_the_analysis_in_flight() {
+    use rotorvib_assembly::run::{Progress, RunError, RunOptions, run_with_progress};
+    use std::sync::{Arc, Mutex};
+    let path = data("long-compute.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let model = rotorvib_assembly::load_scenario(Path::new(&path), &text).unwrap();
+    let requested: Arc<Mutex<Option<Instant>>> = Arc::new(Mutex::new(None));
+    let opts = RunOptions {
+        parallelism: rotorvib_ss::Parallelism::Sequential,
+    };
+    let observer = |p: Progress<'_>| {
+        if let Progress::Analysis { name: "robust", .. } = p {
+            let requested = Arc::clone(&requested);
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_millis(300));
+                *requested.lock().unwrap() = Some(Instant::now());
+                rotorvib_assembly::cancel::request();
+            });
+        }
+    };
+    let result = run_with_progress(&model, &opts, &observer);
+    let stopped = Instant::now();
+    let asked = requested
+        .lock()
+        .unwrap()
+        .expect("the cancellation was requested");
+    rotorvib_assembly::cancel::reset();
+    match result {
+        Err(RunError::Cancelled { analysis }) => assert_eq!(analysis, "robust"),
+        Err(e) => panic!("expected a cancellation, got: {e}"),
+        Ok(_) => panic!("the robust tuning finished: it takes minutes"),
+    }
+    let after = stopped.duration_since(asked);
+    assert!(
+        after < Duration::from_secs(30),
+        "the tuning stopped {after:?} after the request"
+    );
+    let base = data("base.toml");
+    let text = std::fs::read_to_string(&base).unwrap();
+    let model = rotorvib_assembly::load_scenario(Path::new(&base), &text).unwrap();
+    assert!(run_with_progress(&model, &opts, &|_| {}).is_ok());
 }

@@ -381,6 +381,193 @@ fn two_shards_merged_are_the_whole_run() {
     assert!(e.contains("give K/N with 1 <= K <= N"), "{e}");
 }
 
+/// The example plant with its pilot (Wan–Schimmels, `pilot` = PILOT) and the MSA, one
+/// harmonic analysis `nb` of the MSA set; `extra` appended.
+fn occupant_scenario(pilot: &str, extra: &str) -> Model {
+    let path = root().join("tests/data/interrupt/occupant.toml");
+    let text = format!(
+        r#"name = "occupant"
+[rotor]
+blades = 5
+rpm = 300.0
+[plant]
+kind = "state-space"
+a = "../../../scenarios/data/example-plant/A.mtx"
+b = "../../../scenarios/data/example-plant/B.mtx"
+c = "../../../scenarios/data/example-plant/C.mtx"
+d = "../../../scenarios/data/example-plant/D.mtx"
+inputs_file = "inputs.csv"
+outputs_file = "outputs.csv"
+[[load_cases]]
+name = "vertical-hub"
+forces = [{{ channel = "hub.fz", amplitude = 1255.0 }}]
+[[sensors]]
+channel = "cockpit.az"
+[[sensors]]
+channel = "seat.az"
+[[devices]]
+name = "pilot"
+preset = "wan-schimmels"
+terminals = [{{ motion = "seat.az", force = "seat.fz" }}]
+{pilot}
+[[devices]]
+name = "msa"
+preset = "msa"
+terminals = [{{ motion = "gearbox.az", force = "hub.fz" }}, {{ motion = "roof.az", force = "roof.fz" }}]
+params = {{ beater_mass_kg = 5.0, spring_stiffness_n_per_m = 61590.0 }}
+[[device_sets]]
+name = "msa"
+devices = ["msa"]
+[[analyses]]
+name = "nb"
+kind = "harmonic"
+device_sets = ["msa"]
+{extra}"#
+    );
+    load_scenario(&path, &text).unwrap()
+}
+
+/// An occupant's mass as a study variable: a grid of two masses gives, row for row, the J, J₀
+/// and PI of harmonic runs of the scenario with the pilot's `body_mass_kg` set to those masses,
+/// and the masses change the answer (the seat's load and the pilot's own resonance move).
+#[test]
+fn occupant_masses_drawn_equal_harmonic_runs_with_those_masses() {
+    let m = occupant_scenario(
+        "",
+        r#"[[analyses]]
+name = "pilots"
+kind = "study"
+analysis = "nb"
+method = "grid"
+vary = [{ target = "occupant.pilot.mass_kg", distribution = "uniform", lower = 50.0, upper = 100.0, levels = 2 }]
+"#,
+    );
+    let rows = run_study_samples(&m, "pilots", 0..2, 1).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows[0].values[0] < rows[1].values[0]);
+    assert!((rows[0].j0 - rows[1].j0).abs() > 1e-6 * rows[0].j0);
+    for r in &rows {
+        let mass = r.values[0];
+        assert!((50.0..=100.0).contains(&mass));
+        let fixed = occupant_scenario(&format!("params = {{ body_mass_kg = {mass:?} }}"), "");
+        let out = rotorvib_assembly::run(
+            &fixed,
+            &RunOptions {
+                parallelism: rotorvib_ss::Parallelism::Sequential,
+            },
+        )
+        .unwrap();
+        let rec = &out.summary.analyses[0].records.as_ref().unwrap()[0];
+        for (a, b, what) in [(r.j, rec.j, "J"), (r.j0, rec.j0, "J0")] {
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{what}: {a} vs {b}");
+        }
+        assert!((r.pi_percent - rec.pi_percent).abs() <= 1e-12 * rec.pi_percent.abs().max(1.0));
+    }
+    // The target names an occupant; another device is refused with its place.
+    let path = root().join("tests/data/interrupt/occupant.toml");
+    let text = std::fs::read_to_string(root().join("tests/data/interrupt/base.toml")).unwrap()
+        + r#"[[analyses]]
+name = "bad"
+kind = "study"
+analysis = "nb-response"
+method = "monte-carlo"
+samples = 2
+vary = [{ target = "occupant.msa.mass_kg", distribution = "normal", relative_sd = 0.05 }]
+"#;
+    let e = load_scenario(&path, &text).unwrap_err().to_string();
+    assert!(
+        e.contains("device 'msa' (preset 'msa') is not an occupant"),
+        "{e}"
+    );
+}
+
+/// The shard fingerprint covers the bytes of the matrix data files: shards of the same scenario
+/// text computed from different matrices are refused by `merge`, shards of the same files merge.
+#[test]
+fn shards_of_different_matrix_data_are_not_merged() {
+    let t = tempfile::tempdir().unwrap();
+    let data = root().join("scenarios/data/example-plant");
+    for d in ["one", "two"] {
+        std::fs::create_dir(t.path().join(d)).unwrap();
+        for f in ["A.mtx", "B.mtx", "C.mtx", "D.mtx"] {
+            std::fs::copy(data.join(f), t.path().join(d).join(f)).unwrap();
+        }
+        for f in ["inputs.csv", "outputs.csv"] {
+            let from = root().join("tests/data/interrupt").join(f);
+            std::fs::copy(from, t.path().join(d).join(f)).unwrap();
+        }
+        std::fs::write(
+            t.path().join(d).join("s.toml"),
+            r#"name = "fp"
+[rotor]
+blades = 5
+rpm = 300.0
+[plant]
+kind = "state-space"
+a = "A.mtx"
+b = "B.mtx"
+c = "C.mtx"
+d = "D.mtx"
+inputs_file = "inputs.csv"
+outputs_file = "outputs.csv"
+[[load_cases]]
+name = "vertical-hub"
+forces = [{ channel = "hub.fz", amplitude = 1255.0 }]
+[[devices]]
+name = "msa"
+preset = "msa"
+terminals = [{ motion = "gearbox.az", force = "hub.fz" }, { motion = "roof.az", force = "roof.fz" }]
+params = { beater_mass_kg = 5.0, spring_stiffness_n_per_m = 61590.0 }
+[[device_sets]]
+name = "msa"
+devices = ["msa"]
+[[analyses]]
+name = "nb"
+kind = "harmonic"
+device_sets = ["msa"]
+[[analyses]]
+name = "springs"
+kind = "study"
+analysis = "nb"
+method = "monte-carlo"
+samples = 4
+vary = [{ target = "device.msa.spring_stiffness_n_per_m", distribution = "normal", relative_sd = 0.01 }]
+"#,
+        )
+        .unwrap();
+    }
+    // The same matrix with one more comment line: other bytes, the same numbers.
+    let a = t.path().join("two/A.mtx");
+    let text = std::fs::read_to_string(&a).unwrap();
+    let (head, rest) = text.split_once('\n').unwrap();
+    std::fs::write(&a, format!("{head}\n% changed\n{rest}")).unwrap();
+    let p = |n: &str| t.path().join(n).to_string_lossy().into_owned();
+    let shard = |dir: &str, k: &str, out: &str| {
+        let o = run(&[
+            "run",
+            &p(&format!("{dir}/s.toml")),
+            "--shard",
+            k,
+            "--out",
+            &p(out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    shard("one", "1/2", "a1");
+    shard("one", "2/2", "a2");
+    shard("two", "2/2", "b2");
+    let o = run(&["merge", "--out", &p("m"), &p("a1"), &p("b2")]);
+    assert!(
+        !o.status.success(),
+        "shards of different matrix files merged"
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("different run (fingerprint"), "{e}");
+    assert!(!t.path().join("m").exists());
+    let o = run(&["merge", "--out", &p("m"), &p("a1"), &p("a2")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// The shipped example: its structural samples (the airframe's reduction and the gearbox
 /// rebuilt, the cabin's reduction reused) equal a fresh load of the changed airframe file.
 #[test]

@@ -78,6 +78,13 @@ fn main() -> ExitCode {
             eprintln!("error: interrupted; no output written, earlier results left as they were");
             interrupted
         }
+        Err(_) if rotorvib_results::is_cancelled() => {
+            // An analysis stopped at the signal's request; waiting for the registry lets the
+            // handler's clean-up finish first.
+            let _cleanup = rotorvib_results::request_cancel();
+            eprintln!("error: interrupted; no output written, earlier results left as they were");
+            interrupted
+        }
         Err(e) => {
             eprintln!("error: {}", output::message(&e));
             ExitCode::FAILURE

@@ -93,16 +93,19 @@ fn fnv(h: &mut u64, bytes: &[u8]) {
     }
 }
 
-/// The scenario's fingerprint: its text, the text of the structure file it names and the
-/// plant's dimensions (not the plant's numbers: they may differ in the last bits between CPUs
-/// whose SIMD kernels differ, and such shards are still one scenario's).
+/// The scenario's fingerprint: its text, the bytes of every data file it names (matrix files,
+/// channel lists, structure files and theirs, each with its length, in the order named) and the
+/// plant's dimensions. Shards computed from other matrix data are refused by `merge`. Not the
+/// plant's numbers: they may differ in the last bits between CPUs whose SIMD kernels differ,
+/// and such shards are still one scenario's.
 fn fingerprint(model: &Model, scenario_text: &str) -> Result<String> {
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     fnv(&mut h, scenario_text.as_bytes());
-    if let Some(s) = &model.structure {
-        let text = rotorvib_io::read_text(&s.file)?;
-        fnv(&mut h, &(text.len() as u64).to_le_bytes());
-        fnv(&mut h, text.as_bytes());
+    for file in &model.data_files {
+        let bytes = std::fs::read(file)
+            .with_context(|| format!("cannot read data file {}", file.display()))?;
+        fnv(&mut h, &(bytes.len() as u64).to_le_bytes());
+        fnv(&mut h, &bytes);
     }
     let p = &model.plant;
     for n in [p.n_states(), p.n_inputs(), p.n_outputs()] {

@@ -17,6 +17,7 @@
 //! - [`loops`]: device loops closed on the nominal plant, in the frequency domain and, for the
 //!   poles, in state space from the devices' realizations;
 //! - [`tuning`]: tuning device parameters on cached plant blocks;
+//! - [`cancel`]: the request that stops a run in flight (Ctrl-C), read by the analyses' loops;
 //! - [`structure`]: the TOML schema of finite-element structures, also a scenario's plant
 //!   (`[plant] kind = "structure"`);
 //! - [`family`]: plant families over a parameter grid;
@@ -28,6 +29,7 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod cancel;
 pub mod devices;
 pub mod diag;
 pub mod family;

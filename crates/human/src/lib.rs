@@ -25,7 +25,9 @@
 #![deny(missing_docs)]
 
 mod presets;
-pub use presets::{BOILEAU_RAKHEJA, WAN_SCHIMMELS, all_presets, occupant_presets};
+pub use presets::{
+    BODY_MASS_KEY, BOILEAU_RAKHEJA, WAN_SCHIMMELS, all_presets, occupant_presets, scaled_body,
+};
 
 use faer::c64;
 use rotorvib_devices::{

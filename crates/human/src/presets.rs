@@ -4,15 +4,45 @@
 use crate::{SeatedOccupant, boileau_rakheja, wan_schimmels};
 use rotorvib_devices::registry::build_error;
 use rotorvib_devices::{
-    BuiltPreset, PresetDescriptor, PresetError, PresetInput, PresetRole, device_presets,
+    Bounds, BuiltPreset, Presence, PresetDescriptor, PresetError, PresetInput, PresetParameter,
+    PresetRole, device_presets,
 };
+
+/// The key of an occupant's body mass.
+pub const BODY_MASS_KEY: &str = "body_mass_kg";
+
+/// An occupant's `body_mass_kg`: the model's body masses scaled together, its links kept.
+const fn body_mass(default_kg: f64, meaning: &'static str) -> PresetParameter {
+    PresetParameter {
+        name: BODY_MASS_KEY,
+        unit: "kg",
+        bounds: Bounds::POSITIVE,
+        meaning,
+        presence: Presence::Default(default_kg),
+        tunable: false,
+    }
+}
+
+/// `model` with its body masses scaled to the total `body_mass_kg` (a heavier or lighter
+/// occupant of the same mass distribution and the same links); `model` itself without it.
+pub fn scaled_body(model: &crate::BodyModel, body_mass_kg: Option<f64>) -> crate::BodyModel {
+    let mut m = model.clone();
+    if let Some(total) = body_mass_kg {
+        let ratio = total / model.total_mass_kg();
+        for seg in &mut m.masses {
+            seg.2 *= ratio;
+        }
+    }
+    m
+}
 
 fn occupant(
     d: &PresetDescriptor,
     input: &PresetInput<'_>,
     model: &crate::BodyModel,
 ) -> Result<BuiltPreset, PresetError> {
-    let dev = SeatedOccupant::new(model, input.cushion).map_err(|e| match e {
+    let model = scaled_body(model, input.get(BODY_MASS_KEY));
+    let dev = SeatedOccupant::new(&model, input.cushion).map_err(|e| match e {
         crate::HumanError::Device(e) => build_error(d.name)(e),
         other => PresetError::Build {
             preset: d.name,
@@ -29,7 +59,10 @@ pub const WAN_SCHIMMELS: PresetDescriptor = PresetDescriptor {
     role: PresetRole::Fixture,
     terminals: &["seat"],
     periodic: false,
-    parameters: &[],
+    parameters: &[body_mass(
+        60.67,
+        "the occupant's body mass: the four masses scaled together, the links kept (default the model's 60.67 kg)",
+    )],
     open_parameters: false,
     builder: |input| occupant(&WAN_SCHIMMELS, input, &wan_schimmels()),
 };
@@ -41,7 +74,10 @@ pub const BOILEAU_RAKHEJA: PresetDescriptor = PresetDescriptor {
     role: PresetRole::Fixture,
     terminals: &["seat"],
     periodic: false,
-    parameters: &[],
+    parameters: &[body_mass(
+        55.2,
+        "the body mass the seat carries: the four masses scaled together, the links kept (default the model's 55.2 kg)",
+    )],
     open_parameters: false,
     builder: |input| occupant(&BOILEAU_RAKHEJA, input, &boileau_rakheja()),
 };
@@ -65,4 +101,42 @@ pub fn all_presets() -> Vec<PresetDescriptor> {
         .chain(occupant_presets())
         .copied()
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_body_mass_is_the_model_s_and_a_given_one_scales_every_mass() {
+        for (d, model) in [
+            (WAN_SCHIMMELS, wan_schimmels()),
+            (BOILEAU_RAKHEJA, boileau_rakheja()),
+        ] {
+            let p = d.parameter(BODY_MASS_KEY).unwrap();
+            assert_eq!(p.presence, Presence::Default(model.total_mass_kg()));
+            let heavy = vec![(BODY_MASS_KEY.to_string(), 90.0)];
+            let input = PresetInput {
+                params: &heavy,
+                axis: &rotorvib_devices::TerminalAxis::Z,
+                rotor_speed_rad_s: 0.0,
+                network: None,
+                cushion: None,
+            };
+            let BuiltPreset::Frequency(dev) = d.build(&input).unwrap() else {
+                panic!("an occupant responds in frequency");
+            };
+            assert!((dev.added_mass_kg() - 90.0).abs() < 1e-12);
+            let ratio = 90.0 / model.total_mass_kg();
+            for (_, suffix, m) in &model.masses {
+                let name = format!("m{suffix}_kg");
+                let v = dev
+                    .parameters()
+                    .into_iter()
+                    .find(|q| q.name == name)
+                    .unwrap();
+                assert!((v.value - m * ratio).abs() < 1e-12 * m * ratio, "{name}");
+            }
+        }
+    }
 }

@@ -6,7 +6,6 @@
 //! results in place) run under the registry's lock.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 /// What a cancellation must clean up.
@@ -27,8 +26,6 @@ static REGISTRY: Mutex<Registry> = Mutex::new(Registry {
     committed: None,
 });
 
-static CANCELLED: AtomicBool = AtomicBool::new(false);
-
 /// Locks the registry; a poisoned lock (a panic elsewhere) is still usable for clean-up.
 pub(crate) fn registry() -> MutexGuard<'static, Registry> {
     REGISTRY.lock().unwrap_or_else(|e| e.into_inner())
@@ -44,15 +41,16 @@ impl Registry {
     }
 }
 
-/// Whether a cancellation was requested (and not reset since).
+/// Whether a cancellation was requested (and not reset since): the request of
+/// [`rotorvib_assembly::cancel`], which stops the analyses too.
 pub fn is_cancelled() -> bool {
-    CANCELLED.load(Ordering::SeqCst)
+    rotorvib_assembly::cancel::is_requested()
 }
 
-/// Clears a cancellation request, so that the next writer runs (a binding whose user
-/// interrupted one run and starts another).
+/// Clears a cancellation request, so that the next run computes and its writer writes (a
+/// binding whose user interrupted one run and starts another).
 pub fn reset_cancel() {
-    CANCELLED.store(false, Ordering::SeqCst);
+    rotorvib_assembly::cancel::reset();
 }
 
 /// The registry held after [`request_cancel`] removed every temporary: until it is dropped no
@@ -72,8 +70,9 @@ impl Cleanup {
     }
 }
 
-/// Requests cancellation: every active [`crate::ResultWriter`] returns [`crate::Error::Cancelled`]
-/// at its next file and removes its temporary folder.
+/// Requests cancellation: every analysis in flight stops at its next check
+/// ([`rotorvib_assembly::cancel`]), every active [`crate::ResultWriter`] returns
+/// [`crate::Error::Cancelled`] at its next file and removes its temporary folder.
 ///
 /// When no writer is active (the caller is still computing, or writes single files with
 /// [`crate::AtomicFile`]), nothing would report the cancellation: the registered temporaries are
@@ -81,7 +80,7 @@ impl Cleanup {
 /// new is created or committed while the caller ends. With an active writer, `None`: the writer
 /// reports it. A commit in progress is waited for (it is not split).
 pub fn request_cancel() -> Option<Cleanup> {
-    CANCELLED.store(true, Ordering::SeqCst);
+    rotorvib_assembly::cancel::request();
     let guard = registry();
     if guard.writers > 0 {
         return None;

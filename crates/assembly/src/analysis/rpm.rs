@@ -73,6 +73,7 @@ pub(crate) fn rpm(
         // relative, far under any physical meaning.
         let rpm0 = crate::diag::as_meant(omega0 * 30.0 / PI);
         for k in 0..samples {
+            crate::cancel::check(&a.name)?;
             let step = (2 * k) as f64 - (samples - 1) as f64;
             let rpm = crate::diag::as_meant(rpm0 * (1.0 + halfwidth * step / (samples - 1) as f64));
             let omega_rotor = rpm * PI / 30.0;

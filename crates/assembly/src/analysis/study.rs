@@ -350,6 +350,9 @@ impl StudyPlan {
             range
                 .into_par_iter()
                 .map_init(one_thread, |one, i| match one {
+                    Ok(_) if crate::cancel::is_requested() => Err(RunError::Cancelled {
+                        analysis: self.name.clone(),
+                    }),
                     Ok(p) => p.install(|| self.evaluate(i)),
                     Err(e) => Err(self.sample_error(i, &self.draw(i), e)),
                 })
@@ -386,6 +389,12 @@ impl StudyPlan {
                         .recipe
                         .params
                         .push((parameter.clone(), x));
+                }
+                StudyTarget::OccupantMass { device } => {
+                    model.devices[*device]
+                        .recipe
+                        .params
+                        .push((rotorvib_human::BODY_MASS_KEY.to_string(), x));
                 }
                 StudyTarget::RotorRpm => {
                     let omega = x * 2.0 * PI / 60.0;
@@ -692,6 +701,26 @@ fn plan_one_thread(model: &Model, a: &Analysis, spec: &StudySpec) -> Result<Stud
                         model.devices[*device].recipe.name
                     ))
                 })?,
+            StudyTarget::OccupantMass { device } => {
+                let r = &model.devices[*device].recipe;
+                let given = r
+                    .params
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| k == rotorvib_human::BODY_MASS_KEY)
+                    .map(|(_, v)| *v);
+                let default = r
+                    .descriptor()
+                    .ok()
+                    .and_then(|p| p.parameter(rotorvib_human::BODY_MASS_KEY))
+                    .and_then(|p| match p.presence {
+                        rotorvib_devices::Presence::Default(v) => Some(v),
+                        _ => None,
+                    });
+                given
+                    .or(default)
+                    .ok_or_else(|| err(format!("device '{}' is not an occupant", r.name)))?
+            }
             StudyTarget::RotorRpm => omega0 * 60.0 / (2.0 * PI),
             StudyTarget::Element { .. } => 1.0,
         };

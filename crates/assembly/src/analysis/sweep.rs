@@ -148,6 +148,7 @@ pub(crate) fn sweep(
             let w = load_vector(lc, plant.n_inputs());
             let per_freq: Vec<Result<Responses, RunError>> = {
                 let eval = |&om: &f64| -> Result<Responses, RunError> {
+                    crate::cancel::check(&a.name)?;
                     let (z, y) = l
                         .response(model, &refs, &w, om)
                         .map_err(|e| loop_err(a, e))?;

@@ -76,6 +76,12 @@ pub enum StudyTarget {
     },
     /// The rotor speed, rpm; every load frequency moves with it (a fixed per-rev order).
     RotorRpm,
+    /// An occupant's body mass, kg (`occupant.NAME.mass_kg`): the occupant device rebuilt with
+    /// its body masses scaled together (its preset's `body_mass_kg`), the plant untouched.
+    OccupantMass {
+        /// Index into [`super::Model::devices`].
+        device: usize,
+    },
     /// A factor on the stiffness (beam: E and G; rod: its axial stiffness; bushing: all six
     /// terms) or the mass (mass and inertia) of elements of a structure component.
     Element {
@@ -465,6 +471,33 @@ fn validate_variable(
                 }
             }
         }
+        ["occupant", dev, "mass_kg"] => match devices.iter().position(|x| x.recipe.name == *dev) {
+            None => {
+                d.at(
+                    &tspan,
+                    format!("analysis '{name}': target '{t}': no device named '{dev}'"),
+                );
+                None
+            }
+            Some(di)
+                if devices[di]
+                    .recipe
+                    .descriptor()
+                    .ok()
+                    .and_then(|p| p.parameter(rotorvib_human::BODY_MASS_KEY))
+                    .is_none() =>
+            {
+                d.at(
+                    &tspan,
+                    format!(
+                        "analysis '{name}': target '{t}': device '{dev}' (preset '{}') is not an occupant",
+                        devices[di].recipe.preset
+                    ),
+                );
+                None
+            }
+            Some(di) => Some(StudyTarget::OccupantMass { device: di }),
+        },
         ["structure", comp, kind, id, prop] => {
             factor = true;
             element_target(structure, comp, kind, id, prop, t, name, &tspan, d)
@@ -472,7 +505,7 @@ fn validate_variable(
         _ => {
             d.at(
                 &tspan,
-                format!("analysis '{name}': target '{t}' is not device.NAME.PARAMETER, rotor.rpm, structure.COMPONENT.(beam|rod|bushing).(ID|*).stiffness_factor or structure.COMPONENT.mass.(ID|*).mass_factor"),
+                format!("analysis '{name}': target '{t}' is not device.NAME.PARAMETER, occupant.NAME.mass_kg, rotor.rpm, structure.COMPONENT.(beam|rod|bushing).(ID|*).stiffness_factor or structure.COMPONENT.mass.(ID|*).mass_factor"),
             );
             None
         }

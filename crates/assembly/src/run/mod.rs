@@ -117,6 +117,13 @@ pub enum RunError {
         /// What is wrong.
         reason: String,
     },
+    /// The run was cancelled ([`crate::cancel::request`]) while this analysis ran or before it
+    /// started; nothing it computed is returned.
+    #[error("analysis '{analysis}': interrupted")]
+    Cancelled {
+        /// The analysis that stopped.
+        analysis: String,
+    },
     /// A sweep's `normalize_by` channel is exactly zero at a frequency, so the ratios to it do
     /// not exist.
     #[error(
@@ -334,6 +341,7 @@ pub fn run_with_studies(
             }
             _ => 1,
         };
+        crate::cancel::check(&a.name)?;
         progress(Progress::Analysis {
             index,
             count: analyses.len(),
@@ -368,6 +376,7 @@ pub fn run_with_studies(
             a,
             &mut summary,
         )?;
+        crate::cancel::check(&a.name)?;
         if !matches!(a.kind, AnalysisKind::Sweep { .. }) {
             progress(Progress::Step { n: 1 });
         }

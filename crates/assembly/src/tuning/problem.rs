@@ -518,6 +518,11 @@ impl TuningProblem {
         let mut failed = 0usize;
         let mut last_failure: Option<String> = None;
         let mut objective = |s: &[f64], this: &mut TuningProblem| -> f64 {
+            // A cancelled run (crate::cancel) ends the search at once: the remaining evaluations
+            // cost nothing and the run reports the cancellation, not this optimum.
+            if crate::cancel::is_requested() {
+                return f64::INFINITY;
+            }
             for i in 0..n {
                 this.scratch.g[i] = vars[i].to_physical(s[i]);
             }
