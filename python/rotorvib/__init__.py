@@ -20,7 +20,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from . import errors
 from ._rotorvib import (
@@ -155,6 +155,7 @@ def run(
     threads: int | None = None,
     force: bool = False,
     chunk_size: int | None = None,
+    progress: Callable[[str, str, int, int], Any] | None = None,
 ) -> RunResult:
     """Runs a scenario and writes its result folder, as ``rotorvib run PATH --out OUT``.
 
@@ -173,16 +174,25 @@ def run(
     workers check that they run this rotorvib build, and only this process writes the folder.
     The folder is the one a local run writes, table for table.
 
+    ``progress``: called in this thread as ``progress(stage, name, index, count)``:
+    ``("analysis", analysis name, its 0-based index, number of analyses)`` as each analysis
+    starts, ``("writing", folder, 0, 1)`` once the temporary result folder exists. The run
+    waits for each call; an exception it raises stops the run as Ctrl-C does, and is raised.
+
     Returns a :class:`RunResult` (summary dict, tables, folder). Raises ScenarioError for a bad
     scenario (with every problem's file, line and column), RunError when an analysis fails,
     ResultFolderError when the folder is refused or cannot be written, and KeyboardInterrupt on
-    Ctrl-C, after the writer removed its temporary folder (the previous results are kept).
+    Ctrl-C: the analysis in flight stops at its next evaluation (a tuning's objective, a
+    sweep's frequency, a study's sample), the writer removes its temporary folder, and the
+    previous results are kept; nothing of the run computes after the exception.
     """
     path = Path(path)
     out_arg = None if out is None else Path(out)
     if client is not None:
         from . import _dask
 
-        return _dask.run(path, out_arg, client, threads=threads, force=force, chunk_size=chunk_size)
-    summary, tables, folder = _run_local(path, out_arg, threads, force)
+        return _dask.run(
+            path, out_arg, client, threads=threads, force=force, chunk_size=chunk_size, progress=progress
+        )
+    summary, tables, folder = _run_local(path, out_arg, threads, force, progress)
     return _result(summary, tables, folder)

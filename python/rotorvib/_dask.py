@@ -146,14 +146,16 @@ def _bundle(path: Path) -> tuple:
     return (digest, scenario_rel, files)
 
 
-def run(path: Path, out: Path | None, client: Any, *, threads, force, chunk_size) -> Any:
+def run(path: Path, out: Path | None, client: Any, *, threads, force, chunk_size, progress=None) -> Any:
     """rotorvib.run with a Dask client (see the module docs)."""
     from . import _result
 
     kinds = [kind for _, kind in _rotorvib.load_scenario(str(path)).analyses]
     if "study" not in kinds:
         # Nothing to spread: the run is the local one.
-        summary, tables, folder = _rotorvib.run_local(str(path), None if out is None else str(out), threads, force)
+        summary, tables, folder = _rotorvib.run_local(
+            str(path), None if out is None else str(out), threads, force, progress
+        )
         return _result(summary, tables, folder)
     if chunk_size is not None and chunk_size < 1:
         raise RunError(f"chunk_size = {chunk_size}: at least 1 sample per task")
@@ -184,7 +186,7 @@ def run(path: Path, out: Path | None, client: Any, *, threads, force, chunk_size
         return [done[i] for i in range(len(futures))]
 
     summary, tables, folder = _rotorvib.run_with_rows(
-        str(path), None if out is None else str(out), threads, force, rows
+        str(path), None if out is None else str(out), threads, force, rows, progress
     )
     return _result(summary, tables, folder)
 

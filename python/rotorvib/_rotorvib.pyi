@@ -151,7 +151,11 @@ def check(path: _Path) -> dict[str, Any]: ...
 def presets() -> list[dict[str, Any]]: ...
 def scenario_bundle(path: _Path) -> tuple[str, list[tuple[str, bytes]]]: ...
 def run_local(
-    path: _Path, out: _Path | None = None, threads: int | None = None, force: bool = False
+    path: _Path,
+    out: _Path | None = None,
+    threads: int | None = None,
+    force: bool = False,
+    progress: Callable[[str, str, int, int], Any] | None = None,
 ) -> tuple[str, list[tuple[str, list[str], list[Any]]], str]: ...
 def run_with_rows(
     path: _Path,
@@ -159,4 +163,5 @@ def run_with_rows(
     threads: int | None,
     force: bool,
     rows: Callable[[str, int, Any], list[bytes]],
+    progress: Callable[[str, str, int, int], Any] | None = None,
 ) -> tuple[str, list[tuple[str, list[str], list[Any]]], str]: ...

@@ -2,10 +2,12 @@
 //! result folder as `rotorvib run` through `rotorvib-results`.
 //!
 //! A run computes on a thread of its own while the calling thread, holding the GIL only for an
-//! instant every 20 ms, watches for Python signals. Ctrl-C while the analyses compute abandons
-//! the run at once (the analysis in flight finishes in the background, its results are dropped
-//! and nothing is written); Ctrl-C while the folder is written cancels the writer, which removes
-//! its temporary folder and leaves the previous results as they were. Either way the caller
+//! instant every 20 ms, watches for Python signals and calls the caller's `progress` callback.
+//! Ctrl-C while the analyses compute cancels the run through `rotorvib_assembly::cancel`: the
+//! analysis in flight stops at its next check (between a tuning's evaluations, a sweep's
+//! frequencies, a study's samples), its results are dropped and nothing is written; Ctrl-C while
+//! the folder is written cancels the writer, which removes its temporary folder and leaves the
+//! previous results as they were. Either way the run's thread is waited for, then the caller
 //! gets `KeyboardInterrupt`; the process never exits.
 
 use crate::errors;
@@ -13,12 +15,12 @@ use crate::statespace::PyStateSpace;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rotorvib_assembly::Model;
-use rotorvib_assembly::run::RunOutput;
+use rotorvib_assembly::run::{Progress, RunOutput};
 use rotorvib_io::CsvCell;
 use rotorvib_results::{ResultWriter, WriteOptions, write_run};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::Duration;
 
 /// Reads and validates a scenario file.
@@ -172,7 +174,7 @@ pub fn load_scenario(py: Python<'_>, path: PathBuf) -> PyResult<PyScenario> {
     })
 }
 
-/// Where a run is: computing (abandoned on Ctrl-C) or writing (cancelled on Ctrl-C).
+/// Where a run is: computing (stopped on Ctrl-C) or writing (cancelled on Ctrl-C).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
     Computing,
@@ -232,30 +234,102 @@ fn failure_to_py(f: Failure) -> PyErr {
     }
 }
 
-/// Writes `output` into `dest` (atomic folder, manifest marker, lock).
-pub(crate) fn write_folder(dest: &Destination, output: &RunOutput) -> Result<(), Failure> {
+/// One event for the caller's `progress` callback; the run's thread waits until `ack` is
+/// dropped, that is until the callback has returned.
+struct Event {
+    stage: &'static str,
+    name: String,
+    index: usize,
+    count: usize,
+    ack: mpsc::Sender<()>,
+}
+
+/// The run's side of the `progress` callback: without one, reporting costs nothing.
+pub(crate) struct Reporter {
+    tx: Option<mpsc::Sender<Event>>,
+}
+
+impl Reporter {
+    /// Hands an event to the caller and waits until its callback returned (or the caller
+    /// stopped watching).
+    fn send(&self, stage: &'static str, name: &str, index: usize, count: usize) {
+        let Some(tx) = &self.tx else { return };
+        let (ack, done) = mpsc::channel();
+        let event = Event {
+            stage,
+            name: name.to_string(),
+            index,
+            count,
+            ack,
+        };
+        if tx.send(event).is_ok() {
+            // Err once the event is dropped: the callback returned or the run was stopped.
+            let _ = done.recv();
+        }
+    }
+
+    /// The start of each analysis, for `run_with_studies`'s progress observer.
+    pub(crate) fn progress(&self, p: Progress<'_>) {
+        if let Progress::Analysis {
+            index, count, name, ..
+        } = p
+        {
+            self.send("analysis", name, index, count);
+        }
+    }
+}
+
+/// Writes `output` into `dest` (atomic folder, manifest marker, lock); `reporter` hears of it
+/// once the temporary folder exists.
+fn write_folder(
+    dest: &Destination,
+    output: &RunOutput,
+    reporter: &Reporter,
+) -> Result<(), Failure> {
     let mut writer =
         ResultWriter::begin(&dest.dest, dest.opts.clone(), &|| {}).map_err(Failure::Write)?;
+    reporter.send("writing", &dest.dest.to_string_lossy(), 0, 1);
     write_run(&mut writer, output).map_err(Failure::Write)?;
     writer.commit().map_err(Failure::Write)
 }
 
 /// Runs `compute` then writes its output on a thread of its own, watching for Python signals
-/// on the caller's thread (see the module docs). `compute` is given a flag that turns true when
-/// the caller has abandoned the run (a computation made of chunks stops at the next one).
-pub(crate) fn run_watched<F>(py: Python<'_>, dest: Destination, compute: F) -> PyResult<RunOutput>
+/// on the caller's thread (see the module docs) and calling `progress(stage, name, index,
+/// count)` there: ("analysis", its name, its index, the number of analyses) as each analysis
+/// starts, ("writing", the folder, 0, 1) once the temporary folder exists; the run waits for
+/// each call. An exception of `progress` stops the run as Ctrl-C does and is raised.
+///
+/// `compute` is given the flag that turns true when the caller stopped the run (a study whose
+/// rows come from elsewhere polls it) and the reporter of its analyses' starts. A stopped run
+/// is also cancelled through [`rotorvib_assembly::cancel`], and waited for: the analysis in
+/// flight returns at its next check, so nothing of the run computes after the exception.
+pub(crate) fn run_watched<F>(
+    py: Python<'_>,
+    dest: Destination,
+    progress: Option<Py<PyAny>>,
+    compute: F,
+) -> PyResult<RunOutput>
 where
-    F: FnOnce(Arc<AtomicBool>) -> Result<RunOutput, Failure> + Send + 'static,
+    F: FnOnce(Arc<AtomicBool>, &Reporter) -> Result<RunOutput, Failure> + Send + 'static,
 {
     let job = Arc::new(Job {
         abandoned: Arc::new(AtomicBool::new(false)),
         phase: Mutex::new(Phase::Computing),
     });
+    let (tx, rx) = match &progress {
+        Some(_) => {
+            let (tx, rx) = mpsc::channel();
+            // In a mutex: the receiver is waited on with the GIL released (`detach` needs Sync).
+            (Some(tx), Some(Mutex::new(rx)))
+        }
+        None => (None, None),
+    };
+    let reporter = Reporter { tx };
     let worker_job = Arc::clone(&job);
     let handle = std::thread::Builder::new()
         .name("rotorvib-run".into())
         .spawn(move || -> Result<RunOutput, Failure> {
-            let output = compute(Arc::clone(&worker_job.abandoned))?;
+            let output = compute(Arc::clone(&worker_job.abandoned), &reporter)?;
             {
                 let mut phase = worker_job.phase.lock().unwrap_or_else(|e| e.into_inner());
                 if worker_job.abandoned.load(Ordering::SeqCst) {
@@ -263,31 +337,62 @@ where
                 }
                 *phase = Phase::Writing;
             }
-            write_folder(&dest, &output)?;
+            write_folder(&dest, &output, &reporter)?;
             Ok(output)
         })
         .map_err(|e| errors::plain("RunError", format!("cannot start the run's thread: {e}")))?;
+    let tick = Duration::from_millis(20);
     loop {
         if handle.is_finished() {
             break;
         }
-        py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-        if let Err(interrupt) = py.check_signals() {
-            let phase = *job.phase.lock().unwrap_or_else(|e| e.into_inner());
-            if phase == Phase::Computing {
-                let phase = job.phase.lock().unwrap_or_else(|e| e.into_inner());
-                if *phase == Phase::Computing {
-                    job.abandoned.store(true, Ordering::SeqCst);
-                    return Err(interrupt);
-                }
+        let event = match &rx {
+            Some(rx) => py.detach(|| {
+                rx.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .recv_timeout(tick)
+                    .ok()
+            }),
+            None => {
+                py.detach(|| std::thread::sleep(tick));
+                None
             }
-            // Writing: the writer sees the request at its next file and removes its temporary
-            // folder; wait for it, then clear the request for the next run.
-            drop(rotorvib_results::request_cancel());
-            let _ = py.detach(|| handle.join());
-            rotorvib_results::reset_cancel();
-            return Err(interrupt);
+        };
+        let mut raised = None;
+        if let (Some(ev), Some(cb)) = (&event, &progress)
+            && let Err(e) = cb.call1(py, (ev.stage, ev.name.as_str(), ev.index, ev.count))
+        {
+            raised = Some(e);
         }
+        let raised = match raised {
+            Some(e) => Some(e),
+            None => py.check_signals().err(),
+        };
+        let Some(interrupt) = raised else {
+            // Dropping the event lets the run go on.
+            drop(event);
+            continue;
+        };
+        {
+            let phase = job.phase.lock().unwrap_or_else(|e| e.into_inner());
+            if *phase == Phase::Computing {
+                // The run's thread sees `abandoned` before it could start writing, and its
+                // analysis stops at the next check of the cancellation request.
+                job.abandoned.store(true, Ordering::SeqCst);
+                rotorvib_assembly::cancel::request();
+            } else {
+                // Writing: the writer sees the request at its next file and removes its
+                // temporary folder.
+                drop(rotorvib_results::request_cancel());
+            }
+        }
+        // Release the run's thread from any event it waits on, wait for it to return, then
+        // clear the request for the next run.
+        drop(event);
+        drop(rx);
+        let _ = py.detach(|| handle.join());
+        rotorvib_results::reset_cancel();
+        return Err(interrupt);
     }
     match handle.join() {
         Ok(Ok(output)) => Ok(output),

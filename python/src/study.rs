@@ -8,7 +8,8 @@
 
 use crate::errors;
 use crate::scenario::{
-    Destination, Failure, RunResult, check_threads, load_model, pool, run_watched, tables_to_py,
+    Destination, Failure, Reporter, RunResult, check_threads, load_model, pool, run_watched,
+    tables_to_py,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -97,26 +98,9 @@ impl PyCancelFlag {
     }
 }
 
-/// The samples of a local study in chunks of a few per thread, stopping at the next chunk once
-/// the run is abandoned.
-fn local_rows(plan: &StudyPlan, abandoned: &AtomicBool) -> Result<Vec<StudyRow>, RunError> {
-    let n = plan.samples();
-    let threads = rayon::current_num_threads().max(1);
-    let chunk = (8 * threads).max(1);
-    let mut rows = Vec::with_capacity(n);
-    let mut start = 0;
-    while start < n {
-        if abandoned.load(Ordering::SeqCst) {
-            return Err(RunError::Study {
-                analysis: plan.name().to_string(),
-                reason: "interrupted".into(),
-            });
-        }
-        let end = (start + chunk).min(n);
-        rows.extend(plan.run_samples(start..end, threads)?);
-        start = end;
-    }
-    Ok(rows)
+/// The samples of a local study: they stop at the next sample once the run is cancelled.
+fn local_rows(plan: &StudyPlan) -> Result<Vec<StudyRow>, RunError> {
+    plan.run_samples(0..plan.samples(), rayon::current_num_threads().max(1))
 }
 
 fn options(threads: Option<usize>) -> RunOptions {
@@ -133,6 +117,7 @@ fn options(threads: Option<usize>) -> RunOptions {
 fn compute(
     model: &Model,
     threads: Option<usize>,
+    reporter: &Reporter,
     rows: &(dyn Fn(&StudyPlan) -> Result<Vec<StudyRow>, RunError> + Sync),
 ) -> Result<RunOutput, Failure> {
     let pool = pool(threads)?;
@@ -140,7 +125,7 @@ fn compute(
         run_with_studies(
             model,
             &options(threads),
-            &|_| {},
+            &|p| reporter.progress(p),
             &StudyRunner {
                 rows,
                 studies_only: false,
@@ -150,32 +135,36 @@ fn compute(
     .map_err(|e| Failure::Run(format!("{}: {e}", model.file.display())))
 }
 
-/// _run(path, out=None, threads=None, force=False) -> (summary JSON, tables, folder)
+/// _run(path, out=None, threads=None, force=False, progress=None) -> (summary JSON, tables,
+/// folder)
 ///
-/// Runs every analysis of the scenario (a study's samples in chunks, see the module docs) and
-/// writes the result folder as `rotorvib run` does.
+/// Runs every analysis of the scenario and writes the result folder as `rotorvib run` does;
+/// `progress(stage, name, index, count)` is called as each analysis starts and when the
+/// folder is written (see `run_watched`).
 #[pyfunction]
-#[pyo3(signature = (path, out=None, threads=None, force=false))]
+#[pyo3(signature = (path, out=None, threads=None, force=false, progress=None))]
 pub fn run_local(
     py: Python<'_>,
     path: PathBuf,
     out: Option<PathBuf>,
     threads: Option<usize>,
     force: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<RunResult> {
     check_threads(threads)?;
     let model = py.detach(|| load_model(&path))?;
     let dest = Destination::new(&model, &path, out, force)?;
     let folder = dest.dest.clone();
-    let output = run_watched(py, dest, move |abandoned| {
-        compute(&model, threads, &|plan| local_rows(plan, &abandoned))
+    let output = run_watched(py, dest, progress, move |_, reporter| {
+        compute(&model, threads, reporter, &local_rows)
     })?;
     let json = serde_json::to_string(&output.summary)
         .map_err(|e| errors::plain("RunError", e.to_string()))?;
     Ok((json, tables_to_py(py, &output)?, folder))
 }
 
-/// run_with_rows(path, out, threads, force, rows) -> (summary JSON, tables, folder)
+/// run_with_rows(path, out, threads, force, rows, progress=None) -> (summary JSON, tables,
+/// folder)
 ///
 /// As `run_local`, with the rows of each study from the Python callable
 /// `rows(study_name, samples, cancel_flag) -> list[bytes]` (JSON row lists in index order,
@@ -183,6 +172,7 @@ pub fn run_local(
 /// An exception of `rows` (a worker's VersionMismatchError, KeyboardInterrupt) is raised as
 /// it is.
 #[pyfunction]
+#[pyo3(signature = (path, out, threads, force, rows, progress=None))]
 pub fn run_with_rows(
     py: Python<'_>,
     path: PathBuf,
@@ -190,12 +180,13 @@ pub fn run_with_rows(
     threads: Option<usize>,
     force: bool,
     rows: Py<PyAny>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<RunResult> {
     check_threads(threads)?;
     let model = py.detach(|| load_model(&path))?;
     let dest = Destination::new(&model, &path, out, force)?;
     let folder = dest.dest.clone();
-    let output = run_watched(py, dest, move |abandoned| {
+    let output = run_watched(py, dest, progress, move |abandoned, reporter| {
         let raised: Mutex<Option<PyErr>> = Mutex::new(None);
         let source = |plan: &StudyPlan| -> Result<Vec<StudyRow>, RunError> {
             let got = Python::attach(|py| -> PyResult<Vec<StudyRow>> {
@@ -223,7 +214,7 @@ pub fn run_with_rows(
                 }
             })
         };
-        let result = compute(&model, threads, &source);
+        let result = compute(&model, threads, reporter, &source);
         match raised.into_inner().unwrap_or_else(|p| p.into_inner()) {
             Some(e) => Err(Failure::Py(e)),
             None => result,

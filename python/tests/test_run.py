@@ -161,44 +161,87 @@ def test_harmonic_analysis_equals_the_loop_closed_in_python(tmp_path):
 
 INTERRUPT = REPO / "tests" / "data" / "interrupt"
 
+# The child tells the test where the run is through the progress callback, which the run waits
+# for: "computing" as the long analysis starts (it then takes minutes), "writing" once the
+# temporary result folder exists (the writer then waits in the callback, reading standard input,
+# until the interrupt comes). After KeyboardInterrupt it reports the CPU time the process used in
+# the following second: a run whose computation went on in the background would use about one.
 CHILD = textwrap.dedent(
     """
-    import sys, rotorvib
+    import sys, time, rotorvib
+
+    def progress(stage, name, index, count):
+        if stage == "analysis" and name == sys.argv[3]:
+            print("computing", flush=True)
+        elif stage == "writing" and sys.argv[3] == "(writing)":
+            print("writing", flush=True)
+            sys.stdin.readline()
+
     try:
-        rotorvib.run(sys.argv[1], out=sys.argv[2], threads=1)
-        print("finished")
+        rotorvib.run(sys.argv[1], out=sys.argv[2], threads=1, progress=progress)
+        print("finished", flush=True)
     except KeyboardInterrupt:
-        print("interrupted")
+        t = time.process_time()
+        time.sleep(1.0)
+        print(f"interrupted {time.process_time() - t:.3f}", flush=True)
     """
 )
 
 
-@pytest.mark.parametrize("scenario", ["long-compute.toml", "large-output.toml"])
-def test_ctrl_c_is_keyboard_interrupt_and_keeps_the_previous_results(tmp_path, scenario):
+@pytest.mark.parametrize(
+    "scenario, phase",
+    [("long-compute.toml", "robust"), ("large-output.toml", "(writing)")],
+)
+def test_ctrl_c_is_keyboard_interrupt_and_keeps_the_previous_results(tmp_path, scenario, phase):
     out = tmp_path / "results"
     rotorvib.run(INTERRUPT / "base.toml", out=out)
     before = files(out)
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(INTERRUPT / scenario), str(out)],
+        [sys.executable, "-c", CHILD, str(INTERRUPT / scenario), str(out), phase],
+        stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    # Wait for the run to be under way: computing, or writing its temporary folder.
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 60:
-        if scenario == "large-output.toml":
-            if any(p.name.startswith(".results.rotorvib-tmp") for p in tmp_path.iterdir()):
-                break
-        elif time.monotonic() - t0 > 1.5:
-            break
-        time.sleep(0.005)
-    child.send_signal(signal.SIGINT)
-    stdout, stderr = child.communicate(timeout=120)
+    try:
+        marker = child.stdout.readline().strip()
+        assert marker == ("writing" if phase == "(writing)" else "computing"), marker + child.stderr.read()
+        if phase == "(writing)":
+            assert any(p.name.startswith(".results.rotorvib-tmp") for p in tmp_path.iterdir())
+        child.send_signal(signal.SIGINT)
+        stdout, stderr = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
     assert child.returncode == 0, stderr
-    if stdout.strip() == "finished":
-        pytest.fail(f"the run of {scenario} finished before the interrupt came; make it longer")
-    assert stdout.strip() == "interrupted", stdout + stderr
+    word, _, cpu = stdout.strip().partition(" ")
+    assert word == "interrupted", stdout + stderr
+    # Nothing computes after the exception: the analysis in flight stopped (a robust tuning
+    # would run for minutes more on its thread).
+    assert float(cpu) < 0.5, f"{cpu} s of CPU in the second after KeyboardInterrupt"
     assert files(out) == before, "the previous results are kept byte for byte"
     strays = [p.name for p in tmp_path.iterdir() if p.name != "results"]
     assert strays == [], strays
+
+
+def test_an_exception_of_the_progress_callback_stops_the_run(tmp_path):
+    """The callback's exception is raised as it is, after the run stopped; nothing is written,
+    and the next run computes (the cancellation is cleared)."""
+    seen = []
+
+    def progress(stage, name, index, count):
+        seen.append((stage, name, index, count))
+        if name == "robust":
+            raise ValueError("enough")
+
+    t0 = time.monotonic()
+    with pytest.raises(ValueError, match="enough"):
+        rotorvib.run(INTERRUPT / "long-compute.toml", out=tmp_path / "r", threads=1, progress=progress)
+    assert time.monotonic() - t0 < 60
+    assert seen == [("analysis", "nb-response", 0, 2), ("analysis", "robust", 1, 2)]
+    assert not (tmp_path / "r").exists() and list(tmp_path.iterdir()) == []
+    seen.clear()
+    res = rotorvib.run(INTERRUPT / "base.toml", out=tmp_path / "r", progress=lambda *a: seen.append(a))
+    assert [s[0] for s in seen][-1] == "writing" and seen[-1][1] == str(tmp_path / "r")
+    assert [s[1] for s in seen[:-1]] == [a["name"] for a in res.summary["analyses"]]
