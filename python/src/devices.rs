@@ -15,16 +15,6 @@ use rotorvib_devices::{
 };
 use rotorvib_objective::{ParameterCost, ParameterWeights, PerformanceIndex, SensorWeights};
 
-/// A terminal axis as a scenario writes it: `x`, `y`, `z` or the name of a direction.
-fn axis(s: &str) -> TerminalAxis {
-    match s {
-        "x" => TerminalAxis::X,
-        "y" => TerminalAxis::Y,
-        "z" => TerminalAxis::Z,
-        other => TerminalAxis::Along(other.to_string()),
-    }
-}
-
 fn role_name(r: Role) -> &'static str {
     match r {
         Role::Treatment => "treatment",
@@ -178,7 +168,8 @@ impl PyDevice {
                 })
             }
         };
-        let ax = axis_of(axis);
+        let ax = TerminalAxis::parse(axis)
+            .map_err(|e| errors::plain("DeviceError", e.to_string()))?;
         let mut input = PresetInput::new(&params, &ax, rotor_speed_rad_s);
         input.cushion = cushion;
         let built = desc
@@ -294,10 +285,6 @@ impl PyDevice {
     fn __repr__(&self) -> String {
         format!("Device('{}')", self.preset)
     }
-}
-
-fn axis_of(s: &str) -> TerminalAxis {
-    axis(s)
 }
 
 fn objective_err(e: rotorvib_objective::ObjectiveError) -> PyErr {

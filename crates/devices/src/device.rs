@@ -17,6 +17,68 @@ pub enum TerminalAxis {
     Along(String),
 }
 
+impl TerminalAxis {
+    /// The axis as a scenario or a caller writes it: `x`, `y` and `z` are the global axes, any
+    /// other non-empty text names a direction the structure defines (`strut1`, `in-plane`).
+    /// This is the one rule every front end (scenario files, the Python package) parses by.
+    ///
+    /// # Errors
+    /// [`TerminalAxisError`] for an empty (or all-blank) text.
+    ///
+    /// ```
+    /// use rotorvib_devices::TerminalAxis;
+    /// assert_eq!(TerminalAxis::parse("z").unwrap(), TerminalAxis::Z);
+    /// assert_eq!(TerminalAxis::parse("strut1").unwrap(), TerminalAxis::Along("strut1".into()));
+    /// assert!(TerminalAxis::parse(" ").is_err());
+    /// ```
+    pub fn parse(text: &str) -> Result<TerminalAxis, TerminalAxisError> {
+        Ok(match text {
+            "x" => TerminalAxis::X,
+            "y" => TerminalAxis::Y,
+            "z" => TerminalAxis::Z,
+            t if t.trim().is_empty() => {
+                return Err(TerminalAxisError {
+                    text: text.to_string(),
+                });
+            }
+            other => TerminalAxis::Along(other.to_string()),
+        })
+    }
+
+    /// The axis as [`TerminalAxis::parse`] reads it: `x`, `y`, `z` or the direction's name.
+    pub fn name(&self) -> &str {
+        match self {
+            TerminalAxis::X => "x",
+            TerminalAxis::Y => "y",
+            TerminalAxis::Z => "z",
+            TerminalAxis::Along(n) => n,
+        }
+    }
+}
+
+impl std::str::FromStr for TerminalAxis {
+    type Err = TerminalAxisError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        TerminalAxis::parse(s)
+    }
+}
+
+impl std::fmt::Display for TerminalAxis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A terminal axis that cannot be read: the text is empty.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "terminal axis '{text}' is empty: give x, y, z or the name of a direction (strut1, in-plane)"
+)]
+pub struct TerminalAxisError {
+    /// The text as given.
+    pub text: String,
+}
+
 /// One terminal of a device: a point (and direction) where it touches the plant.
 ///
 /// The assembly ties each terminal to a plant output (its absolute displacement, or a

@@ -41,7 +41,9 @@ mod presets;
 mod realization;
 pub mod registry;
 
-pub use device::{Bounds, Device, Parameter, Realization, Role, Terminal, TerminalAxis};
+pub use device::{
+    Bounds, Device, Parameter, Realization, Role, Terminal, TerminalAxis, TerminalAxisError,
+};
 pub use error::DeviceError;
 /// Re-exported so that [`forward_device_to_network!`] works in downstream crates.
 pub use faer;

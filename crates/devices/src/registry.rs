@@ -251,6 +251,9 @@ pub struct PresetDescriptor {
     /// Terminal labels in documented order (empty where the scenario gives them, as for
     /// `network`; for the hub pendulums the in-plane pair, or `hub_z` out of plane).
     pub terminals: &'static [&'static str],
+    /// The terminal axis when a scenario gives none ([`TerminalAxis::parse`] reads it): `z`
+    /// for most, the strut's own axis for the MSA, the rotor plane for the hub pendulums.
+    pub default_axis: &'static str,
     /// Whether it is periodic (harmonic closure, no `K(ω)`).
     pub periodic: bool,
     /// Its parameters.
@@ -348,8 +351,8 @@ impl PresetDescriptor {
         Ok(())
     }
 
-    /// Checks and builds: every given parameter the device offers for tuning goes through its
-    /// own setter once more, so the built device holds exactly the given values.
+    /// Checks and builds: each given value is written once, into the implementation's
+    /// configuration (the last one given for a key counts, [`PresetInput::get`]).
     ///
     /// # Errors
     /// [`PresetDescriptor::check`]'s errors; [`PresetError::Build`] when the implementation
@@ -425,20 +428,6 @@ const fn param(
 const REQ: Presence = Presence::Required;
 const ZERO_DEFAULT: Presence = Presence::Default(0.0);
 
-/// Applies every given tunable parameter through the device's setter.
-fn set_given(
-    d: &PresetDescriptor,
-    input: &PresetInput<'_>,
-    mut set: impl FnMut(&str, f64) -> Result<(), DeviceError>,
-) -> Result<(), PresetError> {
-    for p in d.parameters.iter().filter(|p| p.tunable) {
-        if let Some(v) = input.get(p.name) {
-            set(p.name, v).map_err(build_error(d.name))?;
-        }
-    }
-    Ok(())
-}
-
 fn spring_from(
     d: &PresetDescriptor,
     input: &PresetInput<'_>,
@@ -454,21 +443,13 @@ fn spring_from(
     Ok(s)
 }
 
-fn frequency(
-    d: &PresetDescriptor,
-    input: &PresetInput<'_>,
-    mut dev: Box<dyn Device>,
-) -> Result<BuiltPreset, PresetError> {
-    set_given(d, input, |k, v| dev.set_parameter(k, v))?;
-    Ok(BuiltPreset::Frequency(dev))
-}
-
 /// The mass-spring absorber across a strut ([`Msa`]).
 pub const MSA: PresetDescriptor = PresetDescriptor {
     name: "msa",
     summary: "mass-spring absorber across a strut: a beater between two springs to the strut ends",
     role: PresetRole::Treatment,
     terminals: &["end1", "end2"],
+    default_axis: "strut",
     periodic: false,
     parameters: &[
         param(
@@ -521,7 +502,7 @@ pub const MSA: PresetDescriptor = PresetDescriptor {
             axis: input.axis.clone(),
         })
         .map_err(build_error(d.name))?;
-        frequency(d, input, Box::new(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -531,6 +512,7 @@ pub const TMA: PresetDescriptor = PresetDescriptor {
     summary: "damped tuned-mass absorber: a mass on a spring to one attachment point",
     role: PresetRole::Treatment,
     terminals: &["attachment"],
+    default_axis: "z",
     periodic: false,
     parameters: &[
         param(
@@ -579,7 +561,7 @@ pub const TMA: PresetDescriptor = PresetDescriptor {
             axis: input.axis.clone(),
         })
         .map_err(build_error(d.name))?;
-        frequency(d, input, Box::new(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -589,6 +571,7 @@ pub const DAVI: PresetDescriptor = PresetDescriptor {
     summary: "dynamic antiresonant vibration isolator: a beater on a lever between seat and floor (the seat spring k_s is in the plant)",
     role: PresetRole::Treatment,
     terminals: &["seat", "floor"],
+    default_axis: "z",
     periodic: false,
     parameters: &[
         param(
@@ -617,7 +600,7 @@ pub const DAVI: PresetDescriptor = PresetDescriptor {
             axis: input.axis.clone(),
         })
         .map_err(build_error(d.name))?;
-        frequency(d, input, Box::new(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -627,6 +610,7 @@ pub const LIVE: PresetDescriptor = PresetDescriptor {
     summary: "liquid inertia vibration eliminator: port liquid amplifying the seat–floor motion (the elastomer is in the plant)",
     role: PresetRole::Treatment,
     terminals: &["seat", "floor"],
+    default_axis: "z",
     periodic: false,
     parameters: &[
         param(
@@ -658,7 +642,7 @@ pub const LIVE: PresetDescriptor = PresetDescriptor {
             axis: input.axis.clone(),
         })
         .map_err(build_error(d.name))?;
-        frequency(d, input, Box::new(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -668,6 +652,7 @@ pub const MVA: PresetDescriptor = PresetDescriptor {
     summary: "isotropic mast vibration absorber: a mass on rotating beams at the hub (rotor speed from [rotor])",
     role: PresetRole::Treatment,
     terminals: &["hub_x", "hub_y"],
+    default_axis: "z",
     periodic: false,
     parameters: &[
         param(
@@ -705,7 +690,7 @@ pub const MVA: PresetDescriptor = PresetDescriptor {
             rotor_speed_rad_s: input.rotor_speed_rad_s,
         })
         .map_err(build_error(d.name))?;
-        frequency(d, input, Box::new(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -715,6 +700,7 @@ pub const ANISOTROPIC_MVA: PresetDescriptor = PresetDescriptor {
     summary: "mast vibration absorber with k_x ≠ k_y, periodic at 2Ω (harmonic closure, Floquet stability; harmonic analyses only)",
     role: PresetRole::Treatment,
     terminals: &["hub_x", "hub_y"],
+    default_axis: "z",
     periodic: true,
     parameters: &[
         param(
@@ -761,7 +747,7 @@ pub const ANISOTROPIC_MVA: PresetDescriptor = PresetDescriptor {
     open_parameters: false,
     builder: |input| {
         let d = &ANISOTROPIC_MVA;
-        let mut dev = AnisotropicMva::new(AnisotropicMvaConfig {
+        let dev = AnisotropicMva::new(AnisotropicMvaConfig {
             mass_kg: d.value(input, "mass_kg")?,
             stiffness_x_n_per_m: d.value(input, "stiffness_x_n_per_m")?,
             stiffness_y_n_per_m: d.value(input, "stiffness_y_n_per_m")?,
@@ -770,7 +756,6 @@ pub const ANISOTROPIC_MVA: PresetDescriptor = PresetDescriptor {
             rotor_speed_rad_s: input.rotor_speed_rad_s,
         })
         .map_err(build_error(d.name))?;
-        set_given(d, input, |k, v| dev.set_parameter(k, v))?;
         Ok(BuiltPreset::Periodic(Box::new(dev)))
     },
 };
@@ -781,6 +766,7 @@ pub const HUB_PENDULUMS: PresetDescriptor = PresetDescriptor {
     summary: "N ≥ 3 centrifugal pendulums on the hub, frequency following the rotor (in plane Ω√(R/L), out of plane Ω√(1 + R/L)); axis z for out of plane (terminal hub_z), otherwise in plane",
     role: PresetRole::Treatment,
     terminals: &["hub_x", "hub_y"],
+    default_axis: "in-plane",
     periodic: false,
     parameters: &[
         param(
@@ -882,18 +868,7 @@ pub const HUB_PENDULUMS: PresetDescriptor = PresetDescriptor {
             },
         })
         .map_err(build_error(d.name))?;
-        // length_m was given or derived: set it through the setter like the others.
-        let mut dev: Box<dyn Device> = Box::new(dev);
-        for p in d
-            .parameters
-            .iter()
-            .filter(|p| p.tunable && p.name != "length_m")
-        {
-            if let Some(v) = input.get(p.name) {
-                dev.set_parameter(p.name, v).map_err(build_error(d.name))?;
-            }
-        }
-        Ok(BuiltPreset::Frequency(dev))
+        Ok(BuiltPreset::Frequency(Box::new(dev)))
     },
 };
 
@@ -903,6 +878,7 @@ pub const NETWORK: PresetDescriptor = PresetDescriptor {
     summary: "a general lumped network: terminals, internal DOFs and elements (mass, spring, damper, lever) given in the scenario; its elements' properties are its parameters",
     role: PresetRole::Chosen,
     terminals: &[],
+    default_axis: "z",
     periodic: false,
     parameters: &[param(
         "fixture",

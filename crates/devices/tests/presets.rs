@@ -802,3 +802,38 @@ fn hub_pendulums_take_a_length_or_an_order_not_both() {
         .value;
     assert!((length - 0.3 / 15.0).abs() < 1e-12, "L = {length}");
 }
+
+#[test]
+fn every_given_value_arrives_in_the_built_device_from_one_write() {
+    // Every optional tunable parameter given too, at a value none of the defaults has: the
+    // builders write each value once, into the configuration, and the device must hold it.
+    let axis = TerminalAxis::Along("strut1".into());
+    for d in device_presets().iter().filter(|d| d.name != "network") {
+        let mut params = minimal(d.name);
+        for (k, p) in d.parameters.iter().enumerate() {
+            if p.tunable && matches!(p.presence, Presence::Default(_)) {
+                params.push((p.name.to_string(), 0.37 + 0.01 * k as f64));
+            }
+        }
+        // A later value for a key counts: the first stiffness-like entry given twice.
+        if let Some((k, v)) = params.first().cloned() {
+            params.insert(0, (k, v * 3.0));
+        }
+        let input = PresetInput::new(&params, &axis, 31.4);
+        let built = d
+            .build(&input)
+            .unwrap_or_else(|e| panic!("{}: {e}", d.name));
+        let device_params = match &built {
+            BuiltPreset::Frequency(dev) => dev.parameters(),
+            BuiltPreset::Periodic(dev) => dev.parameters(),
+        };
+        let mut seen = 0;
+        for p in device_params.iter().filter(|p| p.tunable) {
+            if let Some(v) = input.get(&p.name) {
+                assert_eq!(p.value, v, "{}.{}", d.name, p.name);
+                seen += 1;
+            }
+        }
+        assert!(seen >= 1, "{}: no given tunable value compared", d.name);
+    }
+}
