@@ -239,7 +239,9 @@ fn bench(c: &mut Criterion) {
         },
     );
     let x0 = single.start();
-    let x1: Vec<f64> = x0.iter().map(|v| v * 1.01).collect();
+    let x1 = single
+        .at(&x0.values().iter().map(|v| v * 1.01).collect::<Vec<_>>())
+        .expect("inside the bounds");
     let e = single.evaluate(&x0).expect("evaluates");
     eprintln!(
         "single frequency: J = {:.4e}, J0 = {:.4e}, PI = {:.2} %",

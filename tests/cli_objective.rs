@@ -504,6 +504,13 @@ fn a_device_on_any_motion_terminal_gives_one_closed_loop_in_every_analysis() {
         // The absorber changes the response: the loop is really closed.
         assert!(!close(h0, nominal, 1e-3), "{name}: {h0} vs {nominal}");
         let tune = &analysis(&s, "tune")["tuning"];
+        // At its start (the device's own stiffness) the tuner evaluates the very J the harmonic
+        // analysis closes: one kernel, one terminal conversion, one device built once.
+        let j_start = tune["j_start"].as_f64().unwrap();
+        assert!(
+            close(j_start, h0, 1e-12),
+            "{name}: tune J at the start {j_start}, harmonic J {h0}"
+        );
         let (j_tune, k_tune) = (
             tune["j"].as_f64().unwrap(),
             tune["parameters"][0]["value"].as_f64().unwrap(),

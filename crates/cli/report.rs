@@ -6,7 +6,7 @@
 
 use rotorvib_assembly::diag::num;
 use rotorvib_assembly::run::ReportItem;
-use rotorvib_assembly::run::report::{BandLine, HarmonicLine};
+use rotorvib_assembly::run::report::{BandLine, ControlLine, HarmonicLine};
 
 /// `x` with `digits` significant digits: plain decimals from 10⁻³ to 10⁵, scientific notation
 /// beyond.
@@ -113,6 +113,30 @@ fn band(b: &BandLine) -> Vec<String> {
         b.device_set.clone(),
         text,
     ]
+}
+
+/// A harmonic-control configuration: the passive devices joined by `+` (`nominal` for none)
+/// with `active(N)` for N actuators in use, PI, the optimal force amplitudes, and a flag when
+/// one exceeds its actuator's limit.
+fn control(c: &ControlLine) -> Vec<String> {
+    let mut parts = c.devices.clone();
+    if !c.actuators.is_empty() {
+        parts.push(format!("active({})", c.actuators.len()));
+    }
+    let label = if parts.is_empty() {
+        "nominal".to_string()
+    } else {
+        parts.join("+")
+    };
+    let mut figures = format!("PI {:+.2} %", c.pi_percent);
+    if let Some(f) = &c.forces_n {
+        let forces: Vec<String> = f.iter().map(|x| format!("{x:.0}")).collect();
+        figures.push_str(&format!("  forces {} N", forces.join("/")));
+    }
+    if c.limits_exceeded {
+        figures.push_str("  LIMIT EXCEEDED");
+    }
+    vec![c.analysis.clone(), c.load_case.clone(), label, figures]
 }
 
 /// The report's lines: each harmonic record, rpm and parameter line in aligned columns
@@ -231,7 +255,24 @@ pub fn report_lines(items: &[ReportItem]) -> Vec<String> {
                         .join(", ")
                 ),
             ),
-            ReportItem::Text(t) => Row::Warning(t.clone()),
+            ReportItem::Control(c) => Row::Cells(control(c)),
+            ReportItem::Study(s) => Row::Wide(
+                s.analysis.clone(),
+                format!(
+                    "{} {}..{} of {} ({}, {}): PI mean {:+.2} %, p5 {:+.2} %, p95 {:+.2} %, P(PI > 0) {:.3}, {} unstable",
+                    counted(s.rows, "sample", "samples"),
+                    s.first_sample,
+                    s.first_sample + s.rows,
+                    s.samples,
+                    s.method,
+                    s.evaluated,
+                    s.pi_percent.0,
+                    s.pi_percent.1,
+                    s.pi_percent.2,
+                    s.probability_pi_positive,
+                    s.unstable
+                ),
+            ),
             ReportItem::StructurePlant(s) => Row::Warning(structure_lines(s).join("\n")),
             ReportItem::Modes(m) => Row::Wide(
                 m.analysis.clone(),
@@ -344,6 +385,30 @@ mod tests {
         let lines = aligned(&rows);
         let at = |l: &str| l.find("end").unwrap();
         assert_eq!(at(&lines[0]), at(&lines[1]));
+    }
+
+    #[test]
+    fn control_lines_name_the_configuration_and_flag_a_limit() {
+        let line = |devices: Vec<&str>, actuators: usize, forces: Option<Vec<f64>>, over| {
+            ReportItem::Control(ControlLine {
+                analysis: "ctl".into(),
+                load_case: "hub".into(),
+                devices: devices.into_iter().map(String::from).collect(),
+                actuators: (0..actuators).map(|k| format!("a{k}")).collect(),
+                pi_percent: -42.125,
+                forces_n: forces,
+                limits_exceeded: over,
+            })
+        };
+        let lines = report_lines(&[
+            line(vec![], 0, None, false),
+            line(vec!["msa1", "msa2"], 2, Some(vec![120.4, 7.6]), true),
+        ]);
+        assert_eq!(lines[0], "ctl  hub  nominal              PI -42.13 %");
+        assert_eq!(
+            lines[1],
+            "ctl  hub  msa1+msa2+active(2)  PI -42.13 %  forces 120/8 N  LIMIT EXCEEDED"
+        );
     }
 
     #[test]

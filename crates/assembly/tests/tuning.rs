@@ -158,15 +158,15 @@ fn msa_tuning_finds_closed_form_antiresonance_with_known_strut_stiffness() {
     })
     .unwrap();
     let r = p.tune(&cfg(1)).unwrap();
-    let k = r.parameters[0].value;
+    let k = r.parameters()[0].value;
     let rel = (k / exact - 1.0).abs();
     println!(
         "msa: k_b = {k} (exact {exact}, rel {rel:.2e}), PI = {} %, evals {}",
         r.pi_percent, r.evaluations
     );
     assert!(rel < 1e-6, "k_b {k} vs {exact}: {rel:e}");
-    assert_eq!(r.parameters[0].unit, "N/m");
-    assert_eq!(r.parameters[0].start, start);
+    assert_eq!(r.parameters()[0].unit, "N/m");
+    assert_eq!(r.parameters()[0].start, start);
     assert!(r.pi_percent < -99.9999, "PI {}", r.pi_percent);
     assert!(r.converged && r.failed_evaluations == 0);
     assert_eq!(r.method, SearchMethod::ScalarBrent);
@@ -231,7 +231,7 @@ fn engine_matches_independent_loop_closure() {
     let z = p.closed_response(0).unwrap();
     assert!((z[0] - z1).norm() <= 1e-12 * z1.norm(), "{} vs {z1}", z[0]);
     assert!((z[1] - z2).norm() <= 1e-12 * z2.norm(), "{} vs {z2}", z[1]);
-    let e = p.evaluate(&[]).unwrap();
+    let e = p.evaluate(&p.start()).unwrap();
     let expected = z1.norm_sqr() + 0.25 * z2.norm_sqr();
     assert!((e.j - expected).abs() <= 1e-12 * expected);
 }
@@ -323,14 +323,14 @@ fn baseline_keeps_fixtures_and_removing_treatments_gives_pi_zero() {
         variables: vec![],
     })
     .unwrap();
-    let e2 = fixture_only.evaluate(&[]).unwrap();
+    let e2 = fixture_only.evaluate(&fixture_only.start()).unwrap();
     assert_eq!(e2.pi_percent, 0.0);
     assert!((e2.j - with.j0()).abs() <= 1e-14 * e2.j);
     // Fixtures are not added mass.
     assert_eq!(fixture_only.added_mass_kg(), 0.0);
     assert!((with.added_mass_kg() - 2.0).abs() < 1e-12);
     // With the treatment in, J differs from J₀.
-    let e3 = with.evaluate(&[2.0e4]).unwrap();
+    let e3 = with.evaluate(&with.at(&[2.0e4]).unwrap()).unwrap();
     assert!(e3.pi_percent.abs() > 1.0);
 }
 
@@ -430,8 +430,8 @@ fn band_objective_finds_den_hartog_optimum() {
     })
     .unwrap();
     let r = p.tune(&cfg(4)).unwrap();
-    let f = (r.parameters[0].value / m_a).sqrt() / omega_p;
-    let zeta = r.parameters[1].value / cc;
+    let f = (r.parameters()[0].value / m_a).sqrt() / omega_p;
+    let zeta = r.parameters()[1].value / cc;
     let dh = den_hartog_optimum(mu).unwrap();
     let df = f / dh.frequency_ratio - 1.0;
     let dz = zeta / dh.damping_ratio - 1.0;
@@ -458,7 +458,7 @@ fn band_objective_finds_den_hartog_optimum() {
     // No tuning beats the fixed-point height √(1 + 2/μ); the optimum is close to it.
     let fixed = (1.0 + 2.0 / mu).sqrt();
     assert!(r.j.sqrt() > fixed * (1.0 - 1e-4) && r.j.sqrt() < fixed * 1.002);
-    assert_eq!(r.parameters[1].unit, "N s/m");
+    assert_eq!(r.parameters()[1].unit, "N s/m");
 }
 
 #[test]
@@ -492,13 +492,13 @@ fn single_frequency_objective_gives_undamped_absorber() {
     })
     .unwrap();
     let r = p.tune(&cfg(1)).unwrap();
-    let rel = (r.parameters[0].value / exact - 1.0).abs();
-    let zeta_a = r.parameters[1].value / (2.0 * m_a * omega0);
+    let rel = (r.parameters()[0].value / exact - 1.0).abs();
+    let zeta_a = r.parameters()[1].value / (2.0 * m_a * omega0);
     println!(
         "single frequency: k_a rel {rel:.2e}, zeta_a {zeta_a:.2e}, PI {} %, evals {}, converged {}",
         r.pi_percent, r.evaluations, r.converged
     );
-    assert!(rel < 1e-6, "k_a {} vs {exact}", r.parameters[0].value);
+    assert!(rel < 1e-6, "k_a {} vs {exact}", r.parameters()[0].value);
     assert!(zeta_a < 1e-6, "absorber damping ratio {zeta_a}");
     assert!(r.pi_percent < -99.999);
     assert!(r.converged);
@@ -544,8 +544,9 @@ fn robust_tuning_is_never_worse_on_the_worst_case() {
     let rn = pn.tune(&cfg(3)).unwrap();
     let mut pr = TuningProblem::new(setup(robust)).unwrap();
     let rr = pr.tune(&cfg(3)).unwrap();
-    let xn: Vec<f64> = rn.parameters.iter().map(|q| q.value).collect();
-    let xr: Vec<f64> = rr.parameters.iter().map(|q| q.value).collect();
+    // The two problems tune the same device parameters: their typed optima are interchangeable.
+    let (xn, xr) = (rn.optimum.clone(), rr.optimum.clone());
+    assert!(xn.same_slots(&xr));
     let worst_nominal = pr.evaluate(&xn).unwrap().j;
     let worst_robust = pr.evaluate(&xr).unwrap().j;
     let at_nominal_robust = pn.evaluate(&xr).unwrap().j;
@@ -589,7 +590,7 @@ fn singular_device_during_search_is_counted_not_fatal() {
         }],
     })
     .unwrap();
-    match p.evaluate(&[4.0]) {
+    match p.evaluate(&p.at(&[4.0]).unwrap()) {
         Err(TuningError::Device {
             source: DeviceError::SingularInternal { .. },
             ..
@@ -603,9 +604,9 @@ fn singular_device_during_search_is_counted_not_fatal() {
     assert!(r.last_failure.as_deref().unwrap().contains("tma"));
     // The blocked mass: x = 0 at k_a = 4 N/m, approached from both sides.
     assert!(
-        (r.parameters[0].value - 4.0).abs() < 1e-6,
+        (r.parameters()[0].value - 4.0).abs() < 1e-6,
         "{}",
-        r.parameters[0].value
+        r.parameters()[0].value
     );
 }
 
@@ -754,7 +755,7 @@ fn the_tuner_refuses_a_single_channel_loop_that_cancels() {
         .unwrap()
     };
     let mut cancelling = problem(c64::new(-4.0 * (1.0 + f64::EPSILON), 0.0));
-    match cancelling.evaluate(&[]) {
+    match cancelling.evaluate(&cancelling.start()) {
         Err(TuningError::Loop(rotorvib_ss::SsError::IllPosedLoop { omega_rad_s, rcond })) => {
             assert_eq!(omega_rad_s, omega);
             assert!(rcond < rotorvib_ss::ILL_POSED_RCOND, "rcond {rcond}");
@@ -764,7 +765,7 @@ fn the_tuner_refuses_a_single_channel_loop_that_cancels() {
     // A loop 1e-6 from cancelling is valid: z = G w − G K y with y = G w/(1 + G K).
     let k = c64::new(-4.0 * (1.0 - 1e-6), 0.0);
     let mut near = problem(k);
-    let e = near.evaluate(&[]).unwrap();
+    let e = near.evaluate(&near.start()).unwrap();
     let gw = c64::new(0.25, 0.0);
     let y = gw / (c64::new(1.0, 0.0) + gw * k);
     let z = gw - gw * k * y;

@@ -297,7 +297,6 @@ pub(crate) fn harmonic_control(
     spec: &ControlSpec,
     frf: &FrequencyResponse,
     built: &mut Built,
-    lines: &mut Vec<String>,
 ) -> Result<(Vec<ControlRecord>, CsvTable), RunError> {
     let obj = |reason: String| RunError::Control {
         analysis: a.name.clone(),
@@ -446,7 +445,7 @@ pub(crate) fn harmonic_control(
                 let it = problem
                     .iterate(&b.t, spec.step_gain, spec.iterations)
                     .map_err(|e| obj(format!("iterative update: {e}")))?;
-                let iteration = iteration_record(&problem, &index, &it, spec, gcost, j0)?;
+                let iteration = iteration_record(&a.name, &problem, &index, &it, spec, gcost, j0)?;
                 // The CSV: z0, T, W, R_u and u*, enough to recompute u* by hand.
                 let sensor_names: Vec<&str> = model
                     .sensors
@@ -520,7 +519,9 @@ pub(crate) fn harmonic_control(
                             pi_fixed_u_percent: rotorvib_objective::pi_percent(j_fixed, j02),
                             j_reoptimized: j_re,
                             pi_reoptimized_percent: rotorvib_objective::pi_percent(j_re, j02),
-                            iteration: iteration_record(&p2, &index2, &it2, spec, gcost2, j02)?,
+                            iteration: iteration_record(
+                                &a.name, &p2, &index2, &it2, spec, gcost2, j02,
+                            )?,
                         })
                     })();
                     set_rotor_speed(built, omega0).map_err(obj)?;
@@ -567,31 +568,6 @@ pub(crate) fn harmonic_control(
             }
             let added: f64 = c.treatments.iter().map(|&i| built.added_mass_kg(i)).sum();
             let pi = rotorvib_objective::pi_percent(j, j0);
-            let label = config_label(c, case.control, &act_names);
-            let forces = control
-                .as_ref()
-                .map(|d| {
-                    d.actuators
-                        .iter()
-                        .map(|x| format!("{:.0}", x.force_n))
-                        .collect::<Vec<_>>()
-                        .join("/")
-                })
-                .map(|s| format!("  forces {s} N"))
-                .unwrap_or_default();
-            lines.push(format!(
-                "{:<14} {:<16} {:<30} PI {:>+8.2} %{}{}",
-                a.name,
-                lc.name,
-                truncate(&label, 30),
-                pi,
-                forces,
-                if control.as_ref().is_some_and(|d| d.limits_exceeded) {
-                    "  LIMIT EXCEEDED"
-                } else {
-                    ""
-                }
-            ));
             records.push(ControlRecord {
                 load_case: lc.name.clone(),
                 devices: c.label.clone(),
@@ -623,18 +599,6 @@ pub(crate) fn harmonic_control(
     Ok((records, table))
 }
 
-fn config_label(c: &Config, control: bool, acts: &[String]) -> String {
-    let mut parts = c.label.clone();
-    if control {
-        parts.push(format!("active({})", acts.len()));
-    }
-    if parts.is_empty() {
-        "nominal".into()
-    } else {
-        parts.join("+")
-    }
-}
-
 fn row(
     lc: &crate::model::LoadCase,
     c: &Config,
@@ -661,6 +625,7 @@ fn row(
 }
 
 fn iteration_record(
+    analysis: &str,
     p: &ControlProblem,
     index: &PerformanceIndex,
     it: &rotorvib_control::Iteration,
@@ -672,7 +637,7 @@ fn iteration_record(
     let v = index
         .evaluate_flat(&z, &[])
         .map_err(|e| RunError::Objective {
-            analysis: "harmonic_control".into(),
+            analysis: analysis.into(),
             source: Box::new(e),
         })?;
     let j = v.sensor_part + gcost + p.cost(&it.u).effort;
@@ -709,14 +674,9 @@ pub(crate) fn validate(
 ) -> Option<AnalysisKind> {
     let KindCx {
         spec,
-        plant: _,
-        structure: _,
-        loads: _,
-        load_cases: _,
         sensors,
-        sets: _,
-        devices: _,
         actuators,
+        ..
     } = *cx;
     if spec.load_cases.is_empty() {
         d.at(
@@ -792,15 +752,4 @@ pub(crate) fn validate(
         step_gain: step_gain?,
         iterations: iterations?,
     }))
-}
-
-/// `s` cut to `n` characters, the last one an ellipsis when cut.
-fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let mut t: String = s.chars().take(n - 1).collect();
-        t.push('…');
-        t
-    }
 }

@@ -400,17 +400,7 @@ pub(crate) fn validate(
     name: &str,
     d: &mut Diagnostics,
 ) -> Option<AnalysisKind> {
-    let KindCx {
-        spec,
-        plant: _,
-        structure: _,
-        loads: _,
-        load_cases: _,
-        sensors: _,
-        sets: _,
-        devices: _,
-        actuators: _,
-    } = *cx;
+    let KindCx { spec, .. } = *cx;
     if spec.load_cases.is_empty() {
         d.at(
             &a.kind.span(),

@@ -84,14 +84,31 @@ pub enum AnalysisKind {
 pub struct TuneSpec {
     /// The device set (index into [`Model::device_sets`]).
     pub set: usize,
-    /// Variables: (device index, parameter, lower, upper, start, logarithmic).
-    pub variables: Vec<(usize, String, f64, f64, Option<f64>, bool)>,
+    /// The tuned parameters, in the scenario's order.
+    pub variables: Vec<TuneVariable>,
     /// Robust over rotor speed: (half-width as a fraction of Ω₀, samples, worst case or mean).
     pub robust: Option<(f64, usize, bool)>,
     /// Robust over a family plant's parameter: (values, worst case or mean).
     pub over_parameter: Option<(Vec<f64>, bool)>,
     /// Multi-start points.
     pub starts: usize,
+}
+
+/// One `tune = [{ device, parameter, lower, upper, start, scale }]` entry, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneVariable {
+    /// The device (index into [`Model::devices`]).
+    pub device: usize,
+    /// The device's parameter.
+    pub parameter: String,
+    /// Lower bound, SI.
+    pub lower: f64,
+    /// Upper bound, SI.
+    pub upper: f64,
+    /// Start, SI; `None` starts from the device's value.
+    pub start: Option<f64>,
+    /// The search coordinate (`log`, the default, or `linear`).
+    pub scale: crate::tuning::VariableScale,
 }
 
 impl AnalysisKind {
@@ -227,10 +244,10 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Tune(t) => {
-            let (s, table) = tune(model, a, t, frf, opts, &mut out.report)?;
-            // Carry the optimum over to the analyses that follow.
+            // The run's devices are tuned in place and stay at the optimum; the recipes learn
+            // it too, for what reads them after (studies, the summary).
+            let (s, table) = tune(model, a, t, frf, built, opts, &mut out.report)?;
             carry_over(model, &s);
-            **built = Built::new(model)?;
             summary.tuning = Some(s);
             table
         }
@@ -245,10 +262,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::HarmonicControl(spec) => {
-            let mut lines = Vec::new();
-            let (records, table) = harmonic_control(model, a, spec, frf, built, &mut lines)?;
-            out.report
-                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
+            let (records, table) = harmonic_control(model, a, spec, frf, built)?;
             summary.control = Some(records);
             table
         }
@@ -258,10 +272,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::Study(s) => {
-            let mut lines = Vec::new();
-            let (r, table) = run_study(model, a, s, studies, &mut lines)?;
-            out.report
-                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
+            let (r, table) = run_study(model, a, s, studies)?;
             summary.study = Some(r);
             table
         }

@@ -186,15 +186,7 @@ pub(crate) fn validate(
     d: &mut Diagnostics,
 ) -> Option<AnalysisKind> {
     let KindCx {
-        spec,
-        plant: _,
-        structure,
-        loads: _,
-        load_cases: _,
-        sensors: _,
-        sets: _,
-        devices: _,
-        actuators: _,
+        spec, structure, ..
     } = *cx;
     validate_modes(spec, a, name, structure, d)
 }

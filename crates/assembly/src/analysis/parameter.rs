@@ -152,17 +152,7 @@ pub(crate) fn validate(
     name: &str,
     d: &mut Diagnostics,
 ) -> Option<AnalysisKind> {
-    let KindCx {
-        spec,
-        plant: _,
-        structure: _,
-        loads: _,
-        load_cases: _,
-        sensors: _,
-        sets: _,
-        devices: _,
-        actuators: _,
-    } = *cx;
+    let KindCx { spec, .. } = *cx;
     let plant = spec.plant.get_ref();
     if plant.kind.get_ref() != "family" {
         d.at(

@@ -142,16 +142,6 @@ pub(crate) fn validate(
     _name: &str,
     _d: &mut Diagnostics,
 ) -> Option<AnalysisKind> {
-    let KindCx {
-        spec: _,
-        plant: _,
-        structure: _,
-        loads: _,
-        load_cases: _,
-        sensors: _,
-        sets: _,
-        devices: _,
-        actuators: _,
-    } = *cx;
+    let _ = cx;
     Some(AnalysisKind::Stability)
 }

@@ -450,10 +450,12 @@ impl StudyPlan {
         };
         let mut lines = Vec::new();
         let mut tuned = Vec::new();
+        // The sample's devices, built once and (for a re-tuned study) tuned in place.
+        let mut built = Built::new(&model).map_err(|e| fail(&e))?;
         let eval = match &self.wrapped.kind {
             AnalysisKind::Tune(t) => {
-                let (s, _) =
-                    tune(&model, &self.wrapped, t, frf, &opts, &mut lines).map_err(|e| fail(&e))?;
+                let (s, _) = tune(&model, &self.wrapped, t, frf, &mut built, &opts, &mut lines)
+                    .map_err(|e| fail(&e))?;
                 tuned = s.parameters.iter().map(|p| p.value).collect();
                 carry_over(&mut model, &s);
                 Analysis {
@@ -465,7 +467,6 @@ impl StudyPlan {
             }
             _ => self.wrapped.clone(),
         };
-        let built = Built::new(&model).map_err(|e| fail(&e))?;
         let (records, _) = harmonic(&model, &eval, frf, &built).map_err(|e| fail(&e))?;
         let r = records
             .into_iter()
@@ -735,7 +736,7 @@ fn plan_one_thread(model: &Model, a: &Analysis, spec: &StudySpec) -> Result<Stud
             t.set,
             t.variables
                 .iter()
-                .map(|(di, name, ..)| format!("{}.{name}", model.devices[*di].recipe.name))
+                .map(|v| format!("{}.{}", model.devices[v.device].recipe.name, v.parameter))
                 .collect(),
         ),
         AnalysisKind::Harmonic => ("harmonic", wrapped.device_sets[0], Vec::new()),
@@ -853,9 +854,10 @@ pub fn study_plan(model: &Model, analysis: &str) -> Result<StudyPlan, RunError> 
     let opts = RunOptions {
         parallelism: Parallelism::Sequential,
     };
+    let mut built = Built::new(&m)?;
     for a in &model.analyses[..pos] {
         if let AnalysisKind::Tune(t) = &a.kind {
-            let (s, _) = tune(&m, a, t, &frf, &opts, &mut Vec::new())?;
+            let (s, _) = tune(&m, a, t, &frf, &mut built, &opts, &mut Vec::new())?;
             carry_over(&mut m, &s);
         }
     }
@@ -1044,26 +1046,10 @@ pub(crate) fn run_study(
     a: &Analysis,
     spec: &StudySpec,
     runner: &StudyRunner<'_>,
-    lines: &mut Vec<String>,
 ) -> Result<(StudySummary, CsvTable), RunError> {
     let plan = plan_at(model, a, spec)?;
     let rows = (runner.rows)(&plan)?;
     let (s, table) = finish_study(&plan.header, &a.name, &rows)?;
-    lines.push(format!(
-        "{:<14} {} samples {}..{} of {} ({}, {}): PI mean {:+.2} %, p5 {:+.2} %, p95 {:+.2} %, P(PI > 0) {:.3}, {} unstable",
-        a.name,
-        s.rows,
-        s.first_sample,
-        s.first_sample + s.rows,
-        spec.samples,
-        spec.method.name(),
-        plan.header.analysis,
-        s.pi_percent.mean,
-        s.pi_percent.p5,
-        s.pi_percent.p95,
-        s.probability_pi_positive,
-        s.unstable_samples
-    ));
     Ok((s, table))
 }
 

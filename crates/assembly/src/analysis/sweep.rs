@@ -283,13 +283,8 @@ pub(crate) fn validate(
     let KindCx {
         spec,
         plant,
-        structure: _,
-        loads: _,
-        load_cases: _,
         sensors,
-        sets: _,
-        devices: _,
-        actuators: _,
+        ..
     } = *cx;
     let range = match &a.freq_hz {
         Some(r) => {

@@ -78,12 +78,13 @@ pub(crate) fn tune(
     a: &Analysis,
     t: &crate::model::TuneSpec,
     frf: &FrequencyResponse,
+    built: &mut Built,
     opts: &RunOptions,
     report: &mut Vec<crate::run::ReportItem>,
 ) -> Result<(TuningSummary, CsvTable), RunError> {
     use crate::tuning::{
         AttachedDevice, LoadCase as TLoad, LoopPartition, PlantBlocks, RotorSpeedBand,
-        TuningConfig, TuningObjective, TuningProblem, TuningSetup, TuningVariable, VariableScale,
+        TuningConfig, TuningObjective, TuningProblem, TuningSetup, TuningVariable,
     };
     use rotorvib_objective::optimize::{
         GridSpacing, MultiStartConfig, NelderMeadConfig, ScalarConfig,
@@ -184,17 +185,15 @@ pub(crate) fn tune(
             PlantBlocks::from_blocks(vec![omega0; values.len()], blocks, terminals).map_err(terr)?
         }
     };
+    // The run's own devices (built once from the recipes) go into the problem, are updated in
+    // place by the search, and come back at the optimum.
     let mut devices = Vec::new();
     for (di, ty, tu) in &layout.terminals {
         devices.push(AttachedDevice {
             name: model.devices[*di].recipe.name.clone(),
-            device: model.devices[*di]
-                .recipe
-                .build(model.rotor.omega_rad_s)
-                .map_err(|source| RunError::Build {
-                    device: model.devices[*di].recipe.name.clone(),
-                    source: Box::new(source),
-                })?,
+            device: built.devices[*di]
+                .take()
+                .expect("loop members are frequency-response devices, built once per run"),
             terminal_rows: ty.clone(),
             force_columns: tu.clone(),
         });
@@ -202,21 +201,17 @@ pub(crate) fn tune(
     let variables = t
         .variables
         .iter()
-        .map(|(di, p, lo, hi, start, log)| TuningVariable {
+        .map(|v| TuningVariable {
             device: layout
                 .terminals
                 .iter()
-                .position(|(i, _, _)| i == di)
+                .position(|(i, _, _)| *i == v.device)
                 .expect("tuned devices are in the loop"),
-            parameter: p.clone(),
-            lower: *lo,
-            upper: *hi,
-            start: *start,
-            scale: if *log {
-                VariableScale::Logarithmic
-            } else {
-                VariableScale::Linear
-            },
+            parameter: v.parameter.clone(),
+            lower: v.lower,
+            upper: v.upper,
+            start: v.start,
+            scale: v.scale,
         })
         .collect();
     let nc = a.load_cases.len() as f64;
@@ -242,16 +237,20 @@ pub(crate) fn tune(
     let mut costs: Vec<rotorvib_objective::ParameterCost> = t
         .variables
         .iter()
-        .map(|(di, p, ..)| {
-            let c = tuned_cost(*di, p);
+        .map(|v| {
+            let c = tuned_cost(v.device, &v.parameter);
             rotorvib_objective::ParameterCost {
-                name: format!("{}.{p}", model.devices[*di].recipe.name),
+                name: format!("{}.{}", model.devices[v.device].recipe.name, v.parameter),
                 weight: c.map_or(0.0, |c| c.weight),
                 reference: c.map_or(1.0, |c| c.reference),
             }
         })
         .collect();
-    let is_tuned = |di: usize, p: &str| t.variables.iter().any(|(d, q, ..)| *d == di && q == p);
+    let is_tuned = |di: usize, p: &str| {
+        t.variables
+            .iter()
+            .any(|v| v.device == di && v.parameter == p)
+    };
     let (fixed_costs, fixed_parameters) = parameter_term(
         model,
         &set.members,
@@ -297,8 +296,11 @@ pub(crate) fn tune(
         },
     };
     let report = problem.tune(&config).map_err(terr)?;
+    for ((di, ..), d) in layout.terminals.iter().zip(problem.into_devices()) {
+        built.devices[*di] = Some(d.device);
+    }
     let parameters: Vec<TunedValue> = report
-        .parameters
+        .parameters()
         .iter()
         .map(|p| TunedValue {
             device: p.device_name.clone(),
@@ -381,14 +383,11 @@ pub(crate) fn validate(
 ) -> Option<AnalysisKind> {
     let KindCx {
         spec,
-        plant: _,
-        structure: _,
         loads,
         load_cases,
-        sensors: _,
         sets,
         devices,
-        actuators: _,
+        ..
     } = *cx;
     validate_tune(spec, a, name, loads, load_cases, sets, devices, d)
 }
@@ -500,12 +499,11 @@ pub(crate) fn validate_tune(
                 format!("analysis '{name}': start {s0} lies outside [{lo}, {hi}]"),
             );
         }
-        let params = devices[di].recipe.parameters(1.0);
+        let params = &devices[di].parameters;
         // Without a start the search starts from the device's own value: outside the bounds
         // the run could not begin.
         if start.is_none()
             && lo < hi
-            && let Ok(params) = &params
             && let Some(p) = params.iter().find(|p| p.name == *v.parameter.get_ref())
             && !(lo..=hi).contains(&p.value)
         {
@@ -522,9 +520,7 @@ pub(crate) fn validate_tune(
                 ),
             );
         }
-        if let Ok(params) = &params
-            && !params.iter().any(|p| p.name == *v.parameter.get_ref())
-        {
+        if !params.iter().any(|p| p.name == *v.parameter.get_ref()) {
             d.at(
                 &v.parameter.span(),
                 format!(
@@ -539,7 +535,18 @@ pub(crate) fn validate_tune(
                 ),
             );
         }
-        variables.push((di, v.parameter.get_ref().clone(), lo, hi, start, log));
+        variables.push(TuneVariable {
+            device: di,
+            parameter: v.parameter.get_ref().clone(),
+            lower: lo,
+            upper: hi,
+            start,
+            scale: if log {
+                crate::tuning::VariableScale::Logarithmic
+            } else {
+                crate::tuning::VariableScale::Linear
+            },
+        });
     }
     let over_parameter = match a.over.as_ref().map(|o| (o.get_ref().as_str(), o.span())) {
         None | Some(("rotor-speed", _)) => false,

@@ -9,15 +9,6 @@ use rotorvib_human::CushionConfig;
 use std::collections::HashSet;
 use toml::Spanned;
 
-pub(crate) fn parse_axis(s: &str) -> TerminalAxis {
-    match s {
-        "x" => TerminalAxis::X,
-        "y" => TerminalAxis::Y,
-        "z" => TerminalAxis::Z,
-        other => TerminalAxis::Along(other.to_string()),
-    }
-}
-
 pub(crate) fn table_numbers(
     t: &toml::Table,
     what: &str,
@@ -305,18 +296,20 @@ pub(crate) fn validate_devices(
             d.at(&dv.name.span(), format!("device '{name}' is defined twice"));
         }
         let preset = dv.preset.get_ref().clone();
-        if let Err(e) = find_preset(&preset) {
-            d.at(&dv.preset.span(), format!("device '{name}': {e}"));
-            continue;
-        }
-        let axis = parse_axis(dv.axis.as_ref().map_or(
-            match preset.as_str() {
-                "msa" => "strut",
-                "hub-pendulums" => "in-plane",
-                _ => "z",
-            },
-            |a| a.get_ref().as_str(),
-        ));
+        let descriptor = match find_preset(&preset) {
+            Ok(p) => p,
+            Err(e) => {
+                d.at(&dv.preset.span(), format!("device '{name}': {e}"));
+                continue;
+            }
+        };
+        let axis = match &dv.axis {
+            None => TerminalAxis::parse(descriptor.default_axis),
+            Some(a) => TerminalAxis::parse(a.get_ref()).inspect_err(|e| {
+                d.at(&a.span(), format!("device '{name}': {e}"));
+            }),
+        };
+        let Ok(axis) = axis else { continue };
         // A faulty key or value is reported at its place; the device is then not built, which
         // would only add a second, false message (a missing key, a default).
         let params = device_params(dv, &preset, d);
@@ -415,16 +408,23 @@ pub(crate) fn validate_devices(
             ties,
         };
         let omega = rotor.map_or(1.0, |r| r.omega_rad_s);
+        // The one build of validation: what the device is (terminals, role, mass, parameters).
         let info = recipe.build_any(omega).map(|built| match built {
-            BuiltPreset::Frequency(dev) => {
-                (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg())
-            }
-            BuiltPreset::Periodic(dev) => {
-                (dev.terminals().to_vec(), dev.role(), dev.added_mass_kg())
-            }
+            BuiltPreset::Frequency(dev) => (
+                dev.terminals().to_vec(),
+                dev.role(),
+                dev.added_mass_kg(),
+                dev.parameters(),
+            ),
+            BuiltPreset::Periodic(dev) => (
+                dev.terminals().to_vec(),
+                dev.role(),
+                dev.added_mass_kg(),
+                dev.parameters(),
+            ),
         });
         match info {
-            Ok((terminals, role, added_mass_kg)) => {
+            Ok((terminals, role, added_mass_kg, parameters)) => {
                 let n = terminals.len();
                 if dv.terminals.len() != n {
                     d.at(
@@ -444,6 +444,7 @@ pub(crate) fn validate_devices(
                         role,
                         added_mass_kg,
                         periodic: recipe.is_periodic(),
+                        parameters,
                         recipe,
                     });
                 }

@@ -272,9 +272,8 @@ pub(crate) fn validate_parameter_costs(
                 format!("parameter cost: device '{dev}' is a fixture (part of the baseline), not a treatment"),
             );
         }
-        if let Ok(params) = devices[di].recipe.parameters(1.0)
-            && !params.iter().any(|p| p.name == *par)
-        {
+        let params = &devices[di].parameters;
+        if !params.iter().any(|p| p.name == *par) {
             d.at(
                 &c.parameter.span(),
                 format!(

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 use toml::Spanned;
 
-pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec};
+pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec, TuneVariable};
 mod actuators;
 mod analyses;
 mod devices;
@@ -132,6 +132,9 @@ pub struct ScenarioDevice {
     pub added_mass_kg: f64,
     /// A periodic device (the anisotropic mast absorber): evaluated by the harmonic closure.
     pub periodic: bool,
+    /// Its parameters as built from the scenario (names, values, units, bounds), read by the
+    /// validation of tuning variables, costs and studies without building it again.
+    pub parameters: Vec<rotorvib_devices::Parameter>,
 }
 
 /// A named set of treatments evaluated together.

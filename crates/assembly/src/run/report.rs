@@ -85,9 +85,52 @@ pub enum ReportItem {
     /// A structure plant's export: modes kept, residual pseudo-modes, damping matrix and the
     /// truncation error at N_b/rev against the full model.
     StructurePlant(crate::structure::ExportSummary),
-    /// A line already in words, for the kinds without a typed line yet (harmonic control,
-    /// study).
-    Text(String),
+    /// One load case and configuration of a harmonic-control analysis.
+    Control(ControlLine),
+    /// A study: its rows and the statistics of PI over them.
+    Study(StudyLine),
+}
+
+/// One configuration of a harmonic-control analysis as the report shows it.
+#[derive(Debug, Clone)]
+pub struct ControlLine {
+    /// Analysis.
+    pub analysis: String,
+    /// Load case.
+    pub load_case: String,
+    /// Passive devices of the configuration (empty: fixtures only).
+    pub devices: Vec<String>,
+    /// Actuators in use (empty: the passive configuration alone).
+    pub actuators: Vec<String>,
+    /// PI of the configuration, percent.
+    pub pi_percent: f64,
+    /// Amplitude of each actuator's optimal force, N (absent for a passive configuration).
+    pub forces_n: Option<Vec<f64>>,
+    /// Whether an optimal force exceeds its actuator's limit.
+    pub limits_exceeded: bool,
+}
+
+/// A study as the report shows it.
+#[derive(Debug, Clone)]
+pub struct StudyLine {
+    /// Analysis.
+    pub analysis: String,
+    /// Rows of this run, and the index of its first sample.
+    pub rows: usize,
+    /// Index of the first sample of this run (0 unless sharded).
+    pub first_sample: usize,
+    /// The study's sample count (all shards together).
+    pub samples: usize,
+    /// The sampling method's name.
+    pub method: &'static str,
+    /// The analysis evaluated on every sample.
+    pub evaluated: String,
+    /// PI over the rows, percent: mean, 5th and 95th percentiles.
+    pub pi_percent: (f64, f64, f64),
+    /// Fraction of the rows with PI > 0.
+    pub probability_pi_positive: f64,
+    /// Rows whose closed loop is unstable.
+    pub unstable: usize,
 }
 
 /// The worst significant channel of a harmonic record.
@@ -313,8 +356,8 @@ pub(crate) fn items_for(
             let log = spec
                 .variables
                 .iter()
-                .find(|v| model.devices[v.0].recipe.name == p.device && v.1 == p.name)
-                .is_none_or(|v| v.5);
+                .find(|v| model.devices[v.device].recipe.name == p.device && v.parameter == p.name)
+                .is_none_or(|v| v.scale == crate::tuning::VariableScale::Logarithmic);
             if let Some(side) = on_bound(p, log) {
                 out.push(ReportItem::OnBound {
                     analysis: a.name.clone(),
@@ -417,6 +460,35 @@ pub(crate) fn items_for(
                 ReportItem::Parameter(line)
             });
         }
+    }
+    if let Some(records) = &s.control {
+        for r in records {
+            out.push(ReportItem::Control(ControlLine {
+                analysis: a.name.clone(),
+                load_case: r.load_case.clone(),
+                devices: r.devices.clone(),
+                actuators: r.actuators.clone(),
+                pi_percent: r.pi_percent,
+                forces_n: r
+                    .control
+                    .as_ref()
+                    .map(|c| c.actuators.iter().map(|x| x.force_n).collect()),
+                limits_exceeded: r.control.as_ref().is_some_and(|c| c.limits_exceeded),
+            }));
+        }
+    }
+    if let Some(st) = &s.study {
+        out.push(ReportItem::Study(StudyLine {
+            analysis: a.name.clone(),
+            rows: st.rows,
+            first_sample: st.first_sample,
+            samples: st.plan.samples,
+            method: st.plan.method.name(),
+            evaluated: st.plan.analysis.clone(),
+            pi_percent: (st.pi_percent.mean, st.pi_percent.p5, st.pi_percent.p95),
+            probability_pi_positive: st.probability_pi_positive,
+            unstable: st.unstable_samples,
+        }));
     }
     if let Some(m) = &s.modes {
         out.push(ReportItem::Modes(ModesLine {

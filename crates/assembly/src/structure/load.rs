@@ -243,21 +243,18 @@ pub(crate) fn axis_name(e: [f64; 3]) -> Option<&'static str> {
 /// assert_eq!(k.nrows(), k.ncols());
 /// ```
 pub fn read_matrix_source(spec: &str, base: &Path) -> Result<Mat<f64>, StructureError> {
-    let err = |message: String| StructureError::Matrix {
+    let err = |cause: MatrixReadError| StructureError::Matrix {
         source_spec: spec.to_string(),
-        message,
+        source: Box::new(cause),
     };
     let source = rotorvib_io::MatrixSource::parse(spec)
-        .map_err(|e| err(e.to_string()))?
+        .map_err(|e| err(e.into()))?
         .resolve(base);
     let path = source.path.clone();
-    let m = source.read().map_err(|e| err(e.to_string()))?;
+    let m = source.read().map_err(|e| err(e.into()))?;
     match m {
         Matrix::Real(m) => Ok(m),
-        Matrix::Complex(_) => Err(err(format!(
-            "{}: the matrix must be real, the file holds complex values",
-            path.display()
-        ))),
+        Matrix::Complex(_) => Err(err(MatrixReadError::Complex { path })),
     }
 }
 
@@ -271,7 +268,7 @@ pub fn read_dof_map_source(spec: &str, base: &Path) -> Result<Vec<Dof>, Structur
         .map(|v| v.into_iter().map(|(g, c)| Dof::new(g, c)).collect())
         .map_err(|e| StructureError::Matrix {
             source_spec: spec.to_string(),
-            message: e.to_string(),
+            source: Box::new(e.into()),
         })
 }
 

@@ -493,12 +493,30 @@ pub enum StructureError {
         what: String,
     },
     /// A matrix could not be read.
-    #[error("{message}")]
+    #[error("{source}")]
     Matrix {
         /// The matrix source as given (`k.op4:KAA`).
         source_spec: String,
         /// What went wrong (names the file and the place).
-        message: String,
+        source: Box<MatrixReadError>,
+    },
+}
+
+/// Why a matrix (or DOF map) of a structure file could not be read: the reader's own error,
+/// kept whole as the cause.
+#[derive(Debug, thiserror::Error)]
+pub enum MatrixReadError {
+    /// The reference names no known format, or a multi-matrix file without the matrix.
+    #[error(transparent)]
+    Reference(#[from] rotorvib_io::MatrixSourceError),
+    /// The file could not be read or parsed (the error names the file and the place).
+    #[error(transparent)]
+    Read(#[from] rotorvib_io::IoError),
+    /// The file holds a complex matrix where a real one is needed.
+    #[error("{}: the matrix must be real, the file holds complex values", path.display())]
+    Complex {
+        /// The file.
+        path: PathBuf,
     },
 }
 

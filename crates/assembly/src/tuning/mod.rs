@@ -51,7 +51,9 @@ use rotorvib_objective::{
 use rotorvib_ss::{FrequencyResponse, LoopBlocks, Parallelism, Quantity, SsError, StateSpace};
 use thiserror::Error;
 
+mod params;
 mod problem;
+pub use params::{ParameterSlot, TunedParameters};
 pub use problem::TuningProblem;
 
 /// Name of the device parameter that follows the rotor speed of a sample.
@@ -126,12 +128,12 @@ pub enum TuningError {
         omega_rad_s: f64,
     },
     /// The baseline (fixtures only) loop failed at a sample: J₀ is undefined.
-    #[error("baseline (fixtures only) at {omega_rad_s} rad/s: {reason}")]
+    #[error("baseline (fixtures only) at {omega_rad_s} rad/s: {source}")]
     Baseline {
         /// The frequency, rad/s.
         omega_rad_s: f64,
-        /// Why.
-        reason: String,
+        /// Why: the failure of the fixtures' loop (a device or the loop closure).
+        source: Box<TuningError>,
     },
     /// Every evaluation of the search failed.
     #[error("every one of the {evaluations} evaluations failed; last failure: {last}")]
@@ -629,7 +631,7 @@ pub struct TuningConfig {
     pub scalar: ScalarConfig,
 }
 
-/// One tuned parameter in a report.
+/// One tuned parameter in a report: an entry of [`TuningReport::optimum`] with its start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TunedParameter {
     /// Device index.
@@ -666,7 +668,9 @@ pub enum SearchMethod {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TuningReport {
     /// The optimum, one entry per variable.
-    pub parameters: Vec<TunedParameter>,
+    pub optimum: TunedParameters,
+    /// The start of the search.
+    pub start: TunedParameters,
     /// J at the optimum.
     pub j: f64,
     /// J₀.
@@ -687,4 +691,24 @@ pub struct TuningReport {
     pub converged: bool,
     /// The search used.
     pub method: SearchMethod,
+}
+
+impl TuningReport {
+    /// Each variable's optimum with its start, unit and bounds, in slot order.
+    pub fn parameters(&self) -> Vec<TunedParameter> {
+        self.optimum
+            .iter()
+            .zip(self.start.values())
+            .map(|((v, value), &start)| TunedParameter {
+                device: v.device,
+                device_name: v.device_name.clone(),
+                name: v.parameter.clone(),
+                unit: v.unit,
+                value,
+                start,
+                lower: v.lower,
+                upper: v.upper,
+            })
+            .collect()
+    }
 }

@@ -20,33 +20,6 @@ pub(crate) struct Sample {
 }
 
 #[derive(Debug, Clone)]
-pub(crate) struct ResolvedVariable {
-    device: usize,
-    parameter: String,
-    unit: &'static str,
-    lower: f64,
-    upper: f64,
-    start: f64,
-    scale: VariableScale,
-}
-
-impl ResolvedVariable {
-    fn to_search(&self, x: f64) -> f64 {
-        match self.scale {
-            VariableScale::Linear => x,
-            VariableScale::Logarithmic => x.ln(),
-        }
-    }
-    fn to_physical(&self, s: f64) -> f64 {
-        let x = match self.scale {
-            VariableScale::Linear => s,
-            VariableScale::Logarithmic => s.exp(),
-        };
-        x.clamp(self.lower, self.upper)
-    }
-}
-
-#[derive(Debug, Clone)]
 pub(crate) struct Scratch {
     kd: Vec<Mat<c64>>,
     closure: ClosureScratch,
@@ -94,7 +67,8 @@ pub(crate) struct Scratch {
 /// };
 /// let r = p.tune(&cfg).unwrap();
 /// // The undamped absorber blocks the mass at ω = √(k_a/m_a): k_a = 0.1·2² = 0.4 N/m.
-/// assert!((r.parameters[0].value - 0.4).abs() < 1e-6 && r.pi_percent < -99.999);
+/// assert!((r.optimum.values()[0] - 0.4).abs() < 1e-6 && r.pi_percent < -99.999);
+/// assert_eq!(r.optimum.get("tma", "stiffness_n_per_m"), Some(r.optimum.values()[0]));
 /// ```
 #[derive(Debug)]
 pub struct TuningProblem {
@@ -104,7 +78,8 @@ pub struct TuningProblem {
     devices: Vec<AttachedDevice>,
     /// Original rotor speed of each device that has the parameter.
     rotor_speed: Vec<Option<f64>>,
-    variables: Vec<ResolvedVariable>,
+    /// The variables' start values, with the slots every vector of the problem shares.
+    start: TunedParameters,
     j0: f64,
     scratch: Scratch,
 }
@@ -198,12 +173,16 @@ impl TuningProblem {
                 )));
             }
         }
-        let mut resolved = Vec::with_capacity(variables.len());
+        let mut slots = Vec::with_capacity(variables.len());
+        let mut starts = Vec::with_capacity(variables.len());
         for v in &variables {
-            resolved.push(resolve_variable(v, &devices)?);
+            let (slot, start) = resolve_variable(v, &devices)?;
+            slots.push(slot);
+            starts.push(start);
         }
-        for v in &resolved {
-            set_param(&mut devices, v.device, &v.parameter, v.start)?;
+        let start = TunedParameters::new(slots.into(), starts)?;
+        for (v, x) in start.iter() {
+            set_param(&mut devices, v.device, &v.parameter, x)?;
         }
         let rotor_speed = devices
             .iter()
@@ -262,9 +241,10 @@ impl TuningProblem {
                 .unwrap_or_default(),
             z: vec![c64::new(0.0, 0.0); nz * n_cases],
             sample_j: vec![0.0; points.len()],
-            g: resolved
+            g: start
+                .values()
                 .iter()
-                .map(|v| v.start)
+                .copied()
                 .chain(fixed_parameters.iter().copied())
                 .collect(),
         };
@@ -274,8 +254,7 @@ impl TuningProblem {
             samples,
             devices,
             rotor_speed,
-            variables: resolved,
-
+            start,
             j0: 0.0,
             scratch,
         };
@@ -288,7 +267,7 @@ impl TuningProblem {
                 .close_sample(k, false)
                 .map_err(|e| TuningError::Baseline {
                     omega_rad_s: omega,
-                    reason: e.to_string(),
+                    source: Box::new(e),
                 })?;
             let w_k = if sensor_filters.is_empty() {
                 sensor_weights.clone()
@@ -335,9 +314,18 @@ impl TuningProblem {
         self.samples.iter().map(|s| s.point).collect()
     }
 
-    /// The start values of the variables, SI.
-    pub fn start(&self) -> Vec<f64> {
-        self.variables.iter().map(|v| v.start).collect()
+    /// The start values of the variables, SI, each with its slot.
+    pub fn start(&self) -> TunedParameters {
+        self.start.clone()
+    }
+
+    /// The problem's variables with `values` (SI, in slot order).
+    ///
+    /// # Errors
+    /// [`TuningError::Shape`] for a count mismatch; [`TuningError::BadVariable`] for a value
+    /// outside its bounds.
+    pub fn at(&self, values: &[f64]) -> Result<TunedParameters, TuningError> {
+        self.start.with_values(values)
     }
 
     /// Mass of the treatments, kg, with the current parameters.
@@ -349,30 +337,23 @@ impl TuningProblem {
             .sum()
     }
 
-    /// Evaluates J, J₀ and PI with the variables set to `x` (SI, one per variable).
-    /// Allocation-free after construction.
+    /// Evaluates J, J₀ and PI with the variables set to `x`: each device parameter is
+    /// updated in place, and the loop closed at every sample. Allocation-free after
+    /// construction.
     ///
     /// # Errors
-    /// [`TuningError::Shape`] for a wrong-length `x`; [`TuningError::BadVariable`] for a value
-    /// outside a variable's bounds; [`TuningError::Device`] when a device rejects a value or is
-    /// singular at a sample frequency; [`TuningError::Loop`].
-    pub fn evaluate(&mut self, x: &[f64]) -> Result<Evaluation, TuningError> {
-        if x.len() != self.variables.len() {
+    /// [`TuningError::Shape`] for a vector of another problem's variables;
+    /// [`TuningError::Device`] when a device rejects a value or is singular at a sample
+    /// frequency; [`TuningError::Loop`].
+    pub fn evaluate(&mut self, x: &TunedParameters) -> Result<Evaluation, TuningError> {
+        if !x.same_slots(&self.start) {
             return Err(TuningError::Shape(format!(
-                "{} values for {} tuning variables",
-                x.len(),
-                self.variables.len()
+                "the vector's variables ({}) are not the problem's ({})",
+                labels(x),
+                labels(&self.start)
             )));
         }
-        for (v, &xi) in self.variables.iter().zip(x) {
-            if !(xi.is_finite() && xi >= v.lower && xi <= v.upper) {
-                return Err(TuningError::BadVariable {
-                    variable: format!("{}.{}", self.devices[v.device].name, v.parameter),
-                    reason: format!("value {xi} lies outside [{}, {}]", v.lower, v.upper),
-                });
-            }
-        }
-        self.scratch.g[..x.len()].copy_from_slice(x);
+        self.scratch.g[..x.len()].copy_from_slice(x.values());
         self.evaluate_current()
     }
 
@@ -420,12 +401,8 @@ impl TuningProblem {
     }
 
     fn evaluate_current(&mut self) -> Result<Evaluation, TuningError> {
-        for i in 0..self.variables.len() {
-            let (d, xi) = (self.variables[i].device, self.scratch.g[i]);
-            let name = std::mem::take(&mut self.variables[i].parameter);
-            let r = set_param(&mut self.devices, d, &name, xi);
-            self.variables[i].parameter = name;
-            r?;
+        for (i, v) in self.start.slots().iter().enumerate() {
+            set_param(&mut self.devices, v.device, &v.parameter, self.scratch.g[i])?;
         }
         let mut result = Ok(());
         for k in 0..self.samples.len() {
@@ -508,13 +485,14 @@ impl TuningProblem {
     /// [`TuningError::NoFeasiblePoint`] if every evaluation failed; the optimum's own
     /// evaluation errors.
     pub fn tune(&mut self, config: &TuningConfig) -> Result<TuningReport, TuningError> {
-        let n = self.variables.len();
+        let n = self.start.len();
         if n == 0 {
             return Err(OptimizeError::NoParameters.into());
         }
         let start = self.start();
         let j_start = self.evaluate(&start).map(|e| e.j).unwrap_or(f64::INFINITY);
-        let vars = self.variables.clone();
+        let slots = start.shared_slots();
+        let vars: &[ParameterSlot] = &slots;
         let mut failed = 0usize;
         let mut last_failure: Option<String> = None;
         let mut objective = |s: &[f64], this: &mut TuningProblem| -> f64 {
@@ -551,20 +529,14 @@ impl TuningProblem {
         } else {
             let bounds = Bounds::new(
                 vars.iter()
-                    .map(|v| {
-                        Bound::new(
-                            format!("{}.{}", self.devices[v.device].name, v.parameter),
-                            v.to_search(v.lower),
-                            v.to_search(v.upper),
-                        )
-                    })
+                    .map(|v| Bound::new(v.label(), v.to_search(v.lower), v.to_search(v.upper)))
                     .collect(),
             )?;
-            let s0: Vec<f64> = vars
+            let s0: Vec<f64> = start
                 .iter()
-                .map(|v| {
+                .map(|(v, x0)| {
                     let b = (v.to_search(v.lower), v.to_search(v.upper));
-                    v.to_search(v.start).clamp(b.0, b.1)
+                    v.to_search(x0).clamp(b.0, b.1)
                 })
                 .collect();
             let r = multi_start(|s| objective(s, self), &s0, &bounds, &config.multi_start)?;
@@ -588,23 +560,11 @@ impl TuningProblem {
                 last: last_failure.unwrap_or_default(),
             });
         }
-        let e = self.evaluate(&x)?;
-        let parameters = vars
-            .iter()
-            .zip(&x)
-            .map(|(v, &value)| TunedParameter {
-                device: v.device,
-                device_name: self.devices[v.device].name.clone(),
-                name: v.parameter.clone(),
-                unit: v.unit,
-                value,
-                start: v.start,
-                lower: v.lower,
-                upper: v.upper,
-            })
-            .collect();
+        let optimum = TunedParameters::from_checked(slots.clone(), x);
+        let e = self.evaluate(&optimum)?;
         Ok(TuningReport {
-            parameters,
+            optimum,
+            start,
             j: e.j,
             j0: e.j0,
             pi_percent: e.pi_percent,
@@ -638,7 +598,7 @@ pub(crate) fn set_param(
 pub(crate) fn resolve_variable(
     v: &TuningVariable,
     devices: &[AttachedDevice],
-) -> Result<ResolvedVariable, TuningError> {
+) -> Result<(ParameterSlot, f64), TuningError> {
     let Some(dev) = devices.get(v.device) else {
         return Err(TuningError::BadVariable {
             variable: format!("#{}.{}", v.device, v.parameter),
@@ -690,13 +650,27 @@ pub(crate) fn resolve_variable(
             v.lower, v.upper
         )));
     }
-    Ok(ResolvedVariable {
-        device: v.device,
-        parameter: v.parameter.clone(),
-        unit: p.unit,
-        lower: v.lower,
-        upper: v.upper,
+    Ok((
+        ParameterSlot {
+            device: v.device,
+            device_name: dev.name.clone(),
+            parameter: v.parameter.clone(),
+            unit: p.unit,
+            lower: v.lower,
+            upper: v.upper,
+            scale: v.scale,
+        },
         start,
-        scale: v.scale,
-    })
+    ))
+}
+
+fn labels(x: &TunedParameters) -> String {
+    if x.is_empty() {
+        return "none".into();
+    }
+    x.slots()
+        .iter()
+        .map(ParameterSlot::label)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
