@@ -9,9 +9,10 @@
 //!   every `--flag` it shows is one that `rotorvib <sub> --help` lists.
 //!
 //! The tables of docs/examples.md copied from a run of scenarios/generic-5-blade.toml are
-//! compared with a fresh run's summary.json (PI to the two decimals shown, the added mass), and
-//! the peak table of docs/cli.md's `rotorvib frf` example with the same command's fresh output
-//! (every row shown, as text).
+//! compared with a fresh run's summary.json (PI to the two decimals shown, the added mass); every
+//! table of docs/cli.md is compared with the program: an option table with its subcommand's
+//! `--help`, and the `rotorvib frf` example's output (its plant line, the kernel chosen and every
+//! peak row shown, as text) with the same command's fresh output.
 //! Nothing compares timings: the shown commands' output is not compared as text.
 
 use std::path::{Path, PathBuf};
@@ -290,6 +291,25 @@ fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
     let o = bin().args(&args).current_dir(repo()).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
+    // The first output line (the plant's size, the frequency count) and the kernel chosen.
+    let block = &text[text.find("$ rotorvib frf ").unwrap()..];
+    let line = |text: &str, prefix: &str| {
+        text.lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no '{prefix}' line in:\n{text}"))
+            .to_string()
+    };
+    assert_eq!(
+        line(block, "plant: "),
+        line(&stdout, "plant: "),
+        "docs/cli.md frf plant line"
+    );
+    let kernel = |l: String| l.split(',').next().unwrap().to_string();
+    assert_eq!(
+        kernel(line(block, "path: ")),
+        kernel(line(&stdout, "path: ")),
+        "docs/cli.md frf kernel"
+    );
     for row in &rows {
         let fresh: Vec<&str> = stdout
             .lines()
@@ -302,4 +322,111 @@ fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
             row[0], row[1]
         );
     }
+}
+
+/// The long flags `rotorvib SUB --help` lists (`--help` and `--version` left out).
+fn help_flags(sub: &str) -> Vec<String> {
+    let o = bin().args([sub, "--help"]).output().unwrap();
+    assert!(o.status.success(), "rotorvib {sub} --help");
+    let mut flags: Vec<String> = String::from_utf8_lossy(&o.stdout)
+        .split_whitespace()
+        .filter_map(|w| w.strip_prefix("--"))
+        .map(|w| {
+            let n: String = w
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
+                .collect();
+            format!("--{n}")
+        })
+        .filter(|f| f != "--help" && f != "--version" && f.len() > 2)
+        .collect();
+    flags.sort();
+    flags.dedup();
+    flags
+}
+
+/// Every pipe table of docs/cli.md with the `rotorvib SUB` section it stands in.
+fn cli_tables(text: &str) -> Vec<(String, usize, Vec<Vec<String>>)> {
+    let mut out: Vec<(String, usize, Vec<Vec<String>>)> = Vec::new();
+    let mut section = String::new();
+    let mut in_table = false;
+    for (i, line) in text.lines().enumerate() {
+        if let Some(h) = line.strip_prefix("## ") {
+            section = h
+                .split('`')
+                .nth(1)
+                .and_then(|c| c.strip_prefix("rotorvib "))
+                .unwrap_or("")
+                .to_string();
+        }
+        if !line.starts_with('|') {
+            in_table = false;
+            continue;
+        }
+        let cells: Vec<String> = line
+            .trim()
+            .trim_matches('|')
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect();
+        if !in_table {
+            out.push((section.clone(), i + 1, vec![cells]));
+            in_table = true;
+        } else if !cells[0].starts_with("---") {
+            out.last_mut().unwrap().2.push(cells);
+        }
+    }
+    out
+}
+
+/// Every table of docs/cli.md is compared with the program: an option table (first header
+/// cell `option`) lists exactly the long flags of its section's subcommand, each once. A table
+/// of another kind fails the test until it is given a comparison here, so no table can drift
+/// unseen. The `rotorvib frf` example's output block is compared by the test beside.
+#[test]
+fn every_table_of_the_cli_guide_matches_the_program() {
+    let text = std::fs::read_to_string(repo().join("docs/cli.md")).unwrap();
+    let tables = cli_tables(&text);
+    assert!(!tables.is_empty(), "docs/cli.md has tables");
+    let mut bad = Vec::new();
+    for (sub, line, rows) in &tables {
+        let place = format!("docs/cli.md:{line}");
+        if rows[0][0] != "option" {
+            bad.push(format!(
+                "{place}: a table with the header '{}' that no comparison covers",
+                rows[0].join(" | ")
+            ));
+            continue;
+        }
+        let mut shown: Vec<String> = rows[1..]
+            .iter()
+            .flat_map(|r| {
+                r[0].split(',')
+                    .filter_map(|c| {
+                        let c = c.trim().trim_matches('`');
+                        c.starts_with("--")
+                            .then(|| c.split_whitespace().next().unwrap().to_string())
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        shown.sort();
+        let before = shown.len();
+        shown.dedup();
+        if shown.len() != before {
+            bad.push(format!("{place}: a flag is listed twice"));
+        }
+        let program = help_flags(sub);
+        for f in program.iter().filter(|f| !shown.contains(f)) {
+            bad.push(format!(
+                "{place}: `rotorvib {sub}` has {f}, the table does not list it"
+            ));
+        }
+        for f in shown.iter().filter(|f| !program.contains(f)) {
+            bad.push(format!(
+                "{place}: the table lists {f}, `rotorvib {sub}` has no such flag"
+            ));
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
