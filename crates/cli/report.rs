@@ -395,7 +395,7 @@ mod tests {
                 load_case: "hub".into(),
                 devices: devices.into_iter().map(String::from).collect(),
                 actuators: (0..actuators).map(|k| format!("a{k}")).collect(),
-                pi_percent: -42.125,
+                pi_percent: -42.126,
                 forces_n: forces,
                 limits_exceeded: over,
             })
