@@ -214,6 +214,6 @@ fn an_empty_terminal_axis_is_refused_at_its_place() {
         e.contains("device 'tma1': terminal axis ' ' is empty"),
         "{e}"
     );
-    // The line of the axis key (line 9 of the text).
-    assert!(e.contains(":9:"), "{e}");
+    // At the axis key: line 11 of the text, column 8 (its value).
+    assert!(e.contains(":11:8: device 'tma1': terminal axis"), "{e}");
 }
