@@ -58,6 +58,7 @@ pub const WAN_SCHIMMELS: PresetDescriptor = PresetDescriptor {
     summary: "seated occupant, 4 DOF (Wan–Schimmels); internal outputs pelvis, viscera, chest, head; optional cushion",
     role: PresetRole::Fixture,
     terminals: &["seat"],
+    default_axis: "z",
     periodic: false,
     parameters: &[body_mass(
         60.67,
@@ -73,6 +74,7 @@ pub const BOILEAU_RAKHEJA: PresetDescriptor = PresetDescriptor {
     summary: "seated occupant, 4 DOF (Boileau–Rakheja); optional cushion",
     role: PresetRole::Fixture,
     terminals: &["seat"],
+    default_axis: "z",
     periodic: false,
     parameters: &[body_mass(
         55.2,
