@@ -250,8 +250,22 @@ pub fn craig_bampton(component: &Component, cfg: &CbConfig) -> Result<CbResult, 
         max_abs(component.k().as_ref()),
         max_abs(component.m().as_ref()),
     );
-    finish_reduction(component, cfg, parts, full_mass, scale)
+    let c_mul = component
+        .c
+        .as_ref()
+        .map(|c| move |x: faer::MatRef<'_, f64>| c * x);
+    finish_reduction(
+        component,
+        cfg,
+        parts,
+        full_mass,
+        scale,
+        c_mul.as_ref().map(|f| f as &DampingProduct<'_>),
+    )
 }
+
+/// Applies a component's damping matrix C to a block of columns (dense or sparse C).
+pub(crate) type DampingProduct<'a> = dyn Fn(faer::MatRef<'_, f64>) -> Mat<f64> + 'a;
 
 /// The pieces of a Craig–Bampton reduction, however they were computed (dense or sparse).
 pub(crate) struct ReducedParts {
@@ -407,13 +421,15 @@ fn join_cols(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
 
 /// Builds the reduced component, the transformation and the checks from the pieces.
 /// `full_mass` is the rigid-body mass of the unreduced component about the boundary centroid
-/// and about the origin (`None` without geometry); `scale` is `(max|K|, max|M|)` of it.
+/// and about the origin (`None` without geometry); `scale` is `(max|K|, max|M|)` of it;
+/// `c_mul` applies its damping matrix C (`None` without discrete dampers).
 pub(crate) fn finish_reduction(
     component: &Component,
     cfg: &CbConfig,
     parts: ReducedParts,
     full_mass: Option<(MassProperties, Option<MassProperties>)>,
     scale: (f64, f64),
+    c_mul: Option<&DampingProduct<'_>>,
 ) -> Result<CbResult, CmsError> {
     let ReducedParts {
         b,
@@ -482,9 +498,10 @@ pub(crate) fn finish_reduction(
             _ => None,
         })
         .collect();
-    // Discrete dampers: Ĉ = Tᵀ C T (no structure to exploit: C is whatever the dampers give).
-    let cr = component.c.as_ref().map(|c| {
-        let mut x = t.transpose() * c * &t;
+    // Discrete dampers: Ĉ = Tᵀ (C T) (no structure to exploit: C is whatever the dampers
+    // give; C T is a sparse–dense product on the sparse path).
+    let cr = c_mul.map(|c| {
+        let mut x = t.transpose() * c(t.as_ref());
         linalg::symmetrize(&mut x);
         x
     });
@@ -616,7 +633,7 @@ pub(crate) fn max_abs(a: faer::MatRef<'_, f64>) -> f64 {
 }
 
 /// True for a DOF eliminated by a rigid link that is not (yet) a coordinate.
-fn is_dependent(component: &Component, d: Dof) -> bool {
+pub(crate) fn is_dependent(component: &Component, d: Dof) -> bool {
     component
         .phys_index
         .get(&d)
@@ -633,7 +650,7 @@ fn reason_not_coord(component: &Component, d: Dof) -> String {
             }
             crate::DofStatus::Fixed => "fixed by a single-point constraint".into(),
             crate::DofStatus::Dependent => {
-                "dependent on a rigid link (a boundary DOF only on the dense path, which maps it through the link)".into()
+                "dependent on a rigid link, and not a coordinate of this component".into()
             }
             crate::DofStatus::Kept => "interior to an earlier reduction".into(),
         },

@@ -155,6 +155,18 @@ pub struct Component {
     pub(crate) report: PrepReport,
 }
 
+/// Rigid-link dependent DOFs made coordinates (see [`Component::with_dependent_coords`]):
+/// coordinate `pivots[k]` becomes `new_dofs[k]`, and `q = E q'` where E is the identity except
+/// its pivot rows, `E[pivots[k], :] = w[k, :]`.
+pub(crate) struct DependentSwap {
+    /// The coordinates replaced.
+    pub pivots: Vec<usize>,
+    /// The dependent DOFs that replace them.
+    pub new_dofs: Vec<Dof>,
+    /// The pivot rows of E (p × n).
+    pub w: Mat<f64>,
+}
+
 pub(crate) fn asymmetry(a: MatRef<'_, f64>) -> (f64, usize, usize) {
     let amax = linalg::max_abs(a);
     let mut worst = (0.0, 0, 0);
@@ -498,6 +510,60 @@ impl Component {
     /// [`CmsError::UnknownDof`] when a dependent DOF depends only on DOFs already in `dofs`
     /// (its motion is fixed by them, so it cannot be an independent boundary DOF).
     pub(crate) fn with_dependent_coords(&self, dofs: &[Dof]) -> Result<Component, CmsError> {
+        let Some(DependentSwap {
+            pivots,
+            new_dofs,
+            w,
+        }) = self.dependent_swap(dofs)?
+        else {
+            return Ok(self.clone());
+        };
+        let n = self.coords.len();
+        let np = pivots.len();
+        // S = E − I: nonzero only in the pivot rows, S[piv_k, :] = W[k, :] − e_{piv_k}.
+        let s_rows = Mat::from_fn(np, n, |k, j| {
+            w[(k, j)] - if j == pivots[k] { 1.0 } else { 0.0 }
+        });
+        let congruence = |a: &Mat<f64>| -> Mat<f64> {
+            // A E = A + A[:, piv] S_rows; Eᵀ (A E) = A E + S_rowsᵀ (A E)[piv, :].
+            let a_piv = Mat::from_fn(n, np, |i, k| a[(i, pivots[k])]);
+            let ae = a + &a_piv * &s_rows;
+            let ae_piv = Mat::from_fn(np, n, |k, j| ae[(pivots[k], j)]);
+            let mut out = &ae + s_rows.transpose() * &ae_piv;
+            linalg::symmetrize(&mut out);
+            out
+        };
+        let e_full = {
+            let mut e = Mat::<f64>::identity(n, n);
+            for (k, &pk) in pivots.iter().enumerate() {
+                for j in 0..n {
+                    e[(pk, j)] = w[(k, j)];
+                }
+            }
+            e
+        };
+        let mut out = self.clone();
+        out.k = congruence(&self.k);
+        out.m = congruence(&self.m);
+        out.c = self.c.as_ref().map(congruence);
+        for (k, &pk) in pivots.iter().enumerate() {
+            out.coords[pk] = Coord::Physical(new_dofs[k]);
+        }
+        out.basis = Some(match &self.basis {
+            None => e_full,
+            Some(b) => b * &e_full,
+        });
+        Ok(out)
+    }
+
+    /// The coordinate change of [`Component::with_dependent_coords`] (shared by the dense and
+    /// the sparse reduction, so both choose the same pivots): the pivot coordinates, the
+    /// dependent DOFs that replace them, and the pivot rows `W` of `E` (p × n); `None` when no
+    /// DOF of `dofs` is a dependent DOF that is not yet a coordinate.
+    ///
+    /// # Errors
+    /// As [`Component::with_dependent_coords`].
+    pub(crate) fn dependent_swap(&self, dofs: &[Dof]) -> Result<Option<DependentSwap>, CmsError> {
         let n = self.coords.len();
         let mut taken: Vec<bool> = self
             .coords
@@ -550,7 +616,7 @@ impl Component {
         }
         let np = pivots.len();
         if np == 0 {
-            return Ok(self.clone());
+            return Ok(None);
         }
         // W = rows of E at the pivots: W[:, piv] = R_pp⁻¹, W[:, rest] = −R_pp⁻¹ R_pn.
         let mut is_piv = vec![usize::MAX; n];
@@ -566,40 +632,11 @@ impl Component {
             }
         });
         let w = faer::linalg::solvers::Solve::solve(&rpp.partial_piv_lu(), &rhs);
-        // S = E − I: nonzero only in the pivot rows, S[piv_k, :] = W[k, :] − e_{piv_k}.
-        let s_rows = Mat::from_fn(np, n, |k, j| {
-            w[(k, j)] - if j == pivots[k] { 1.0 } else { 0.0 }
-        });
-        let congruence = |a: &Mat<f64>| -> Mat<f64> {
-            // A E = A + A[:, piv] S_rows; Eᵀ (A E) = A E + S_rowsᵀ (A E)[piv, :].
-            let a_piv = Mat::from_fn(n, np, |i, k| a[(i, pivots[k])]);
-            let ae = a + &a_piv * &s_rows;
-            let ae_piv = Mat::from_fn(np, n, |k, j| ae[(pivots[k], j)]);
-            let mut out = &ae + s_rows.transpose() * &ae_piv;
-            linalg::symmetrize(&mut out);
-            out
-        };
-        let e_full = {
-            let mut e = Mat::<f64>::identity(n, n);
-            for (k, &pk) in pivots.iter().enumerate() {
-                for j in 0..n {
-                    e[(pk, j)] = w[(k, j)];
-                }
-            }
-            e
-        };
-        let mut out = self.clone();
-        out.k = congruence(&self.k);
-        out.m = congruence(&self.m);
-        out.c = self.c.as_ref().map(congruence);
-        for (k, &pk) in pivots.iter().enumerate() {
-            out.coords[pk] = Coord::Physical(new_dofs[k]);
-        }
-        out.basis = Some(match &self.basis {
-            None => e_full,
-            Some(b) => b * &e_full,
-        });
-        Ok(out)
+        Ok(Some(DependentSwap {
+            pivots,
+            new_dofs,
+            w,
+        }))
     }
 
     /// The recovery row `r` of a physical DOF: `u_dof = r · q` over the coordinates.

@@ -483,11 +483,38 @@ impl Model {
         if let Some(dp) = self.dampers.first() {
             return Err(bad(
                 format!("damper {}", dp.id),
-                "the sparse matrices carry K and M only; a model with dampers is built with Model::build",
+                "the sparse matrices carry K and M only; a model with dampers is built with Model::build_sparse (or Model::build)",
             ));
         }
         let a = self.assemble(false)?;
         Ok((a.k.into_sparse(a.nf), a.m.into_sparse(a.nf), a.coord_dofs))
+    }
+
+    /// The component as [`Model::build`] makes it, with K, M and the dampers' C kept sparse
+    /// (both triangles stored) and the rigid links' recovery rows, so that a large element
+    /// model is reduced by [`crate::craig_bampton_sparse`] (or [`crate::craig_bampton_auto`])
+    /// without anything n × n; its rigid-link dependent DOFs can be boundary DOFs there as on
+    /// the dense path.
+    ///
+    /// # Errors
+    /// As [`Model::build`].
+    pub fn build_sparse(&self, name: &str) -> Result<crate::SparseComponent, CmsError> {
+        let a = self.assemble(false)?;
+        crate::SparseComponent::prepare(
+            name,
+            (
+                a.k.into_sparse(a.nf),
+                a.m.into_sparse(a.nf),
+                a.c.map(|c| c.into_sparse(a.nf)),
+            ),
+            a.coord_dofs,
+            a.all_dofs,
+            a.rows,
+            a.status,
+            a.geo,
+            (a.fixed, a.dependent),
+            (0.0, 0.0),
+        )
     }
 
     fn assemble(&self, dense: bool) -> Result<Assembled, CmsError> {

@@ -19,8 +19,8 @@
 //! ([`craig_bampton_auto`] chooses).
 
 use crate::cb::{
-    ReducedParts, boundary_centroid, finish_reduction, residual_loads, residual_vectors,
-    split_boundary,
+    DampingProduct, ReducedParts, boundary_centroid, finish_reduction, is_dependent,
+    residual_loads, residual_vectors, split_boundary,
 };
 use crate::component::{ASYMMETRY_TOL, AUTOSPC_TOL, MassProperties};
 use crate::lanczos::{BlockLanczos, LanczosError, true_residual};
@@ -43,13 +43,16 @@ const LANCZOS_BLOCK: usize = 8;
 /// Relative residual `‖K⁻¹M x − θ x‖_M / θ` at which a Ritz pair counts as converged.
 const LANCZOS_TOL: f64 = 1e-10;
 
-/// A component given by sparse K and M (both triangles stored) and a DOF map.
+/// A component given by sparse K and M (both triangles stored), an optional sparse viscous
+/// damping C of discrete dampers, and a DOF map (with the rigid links of an element model:
+/// [`crate::Model::build_sparse`]).
 #[derive(Debug, Clone)]
 pub struct SparseComponent {
-    /// DOF map, geometry and report (its dense K and M are empty).
+    /// DOF map, recovery rows, geometry and report (its dense K and M are empty).
     meta: Component,
     k: Csc,
     m: Csc,
+    c: Option<Csc>,
 }
 
 /// A stage of the sparse reduction, for progress reports.
@@ -219,6 +222,26 @@ impl SparseComponent {
         dofs: Vec<Dof>,
         nodes: &[Node],
     ) -> Result<SparseComponent, CmsError> {
+        Self::from_matrices_with_damping(name, k, m, None, dofs, nodes)
+    }
+
+    /// As [`SparseComponent::from_matrices`], with the viscous damping matrix C of discrete
+    /// dampers (N·s/m, N·m·s/rad; NASTRAN's `BAA`) on the same rows: checked like K (square,
+    /// the same size, finite, symmetric to 1e-6 relative, non-negative diagonal), carried
+    /// through the reduction as `Ĉ = TᵀCT` by sparse products.
+    ///
+    /// # Errors
+    /// As [`Component::from_matrices`]; [`CmsError::BadValue`] for a damping matrix of another
+    /// size or with a negative diagonal entry (naming its row); [`CmsError::Component`] for
+    /// damping on a DOF with neither stiffness nor mass.
+    pub fn from_matrices_with_damping(
+        name: &str,
+        k: SparseColMat<usize, f64>,
+        m: SparseColMat<usize, f64>,
+        c: Option<SparseColMat<usize, f64>>,
+        dofs: Vec<Dof>,
+        nodes: &[Node],
+    ) -> Result<SparseComponent, CmsError> {
         let n =
             crate::component::check_square_pair((k.nrows(), k.ncols()), (m.nrows(), m.ncols()))?;
         let geo = crate::component::check_dofs_and_nodes(n, &dofs, nodes)?;
@@ -242,6 +265,80 @@ impl SparseComponent {
                 rel_diff: ma,
             });
         }
+        let c = match c {
+            None => None,
+            Some(c) => {
+                if (c.nrows(), c.ncols()) != (n, n) {
+                    return Err(CmsError::BadValue {
+                        what: "damping matrix C".into(),
+                        reason: format!(
+                            "it is {}×{}, but K and M are {n}×{n}",
+                            c.nrows(),
+                            c.ncols()
+                        ),
+                    });
+                }
+                nonfinite("C", c.as_ref())?;
+                let (c, ca, ci, cj) = symmetrized(c.as_ref());
+                if ca > ASYMMETRY_TOL {
+                    return Err(CmsError::Asymmetric {
+                        name: "C",
+                        row: ci + 1,
+                        col: cj + 1,
+                        rel_diff: ca,
+                    });
+                }
+                if let Some((j, v)) = diagonal(c.as_ref())
+                    .into_iter()
+                    .enumerate()
+                    .find(|&(_, v)| v < 0.0)
+                {
+                    return Err(CmsError::BadValue {
+                        what: format!("damping matrix C, row {} (dof {})", j + 1, dofs[j]),
+                        reason: format!(
+                            "diagonal entry {v} is negative; a damper dissipates energy"
+                        ),
+                    });
+                }
+                Some(c)
+            }
+        };
+        let rows = (0..n).map(|j| vec![(j, 1.0)]).collect();
+        let status = vec![DofStatus::Kept; n];
+        Self::prepare(
+            name,
+            (k, m, c),
+            dofs.clone(),
+            dofs,
+            rows,
+            status,
+            geo,
+            (Vec::new(), Vec::new()),
+            (ka, ma),
+        )
+    }
+
+    /// Shared tail of the builders: removes DOFs with neither stiffness nor mass (a physical
+    /// DOF whose recovery row touches one is removed too) and reports them. `kmc` are
+    /// symmetric; `coords_dofs[j]` labels their column j; `rows[p]` expresses `phys[p]` over
+    /// those columns; `constrained` are the fixed and rigid-link dependent DOFs; `asym` the
+    /// asymmetry removed from K and M.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn prepare(
+        name: &str,
+        kmc: (Csc, Csc, Option<Csc>),
+        coords_dofs: Vec<Dof>,
+        phys: Vec<Dof>,
+        rows: Vec<Vec<(usize, f64)>>,
+        mut status: Vec<DofStatus>,
+        geo: std::collections::BTreeMap<u64, [f64; 3]>,
+        constrained: (Vec<Dof>, Vec<Dof>),
+        asym: (f64, f64),
+    ) -> Result<SparseComponent, CmsError> {
+        let (k, m, c) = kmc;
+        nonfinite("K", k.as_ref())?;
+        nonfinite("M", m.as_ref())?;
+        let n = k.nrows();
         let kd = diagonal(k.as_ref());
         let md = diagonal(m.as_ref());
         let kmax = kd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -253,35 +350,59 @@ impl SparseComponent {
         for (r, &j) in keep.iter().enumerate() {
             new_index[j] = r;
         }
+        // A damper on a DOF with neither stiffness nor mass would make it a first-order
+        // coordinate, which the modal model cannot carry: say so rather than drop the damper.
+        if let Some(c) = &c
+            && let Some((j, _)) = diagonal(c.as_ref())
+                .into_iter()
+                .enumerate()
+                .find(|&(j, v)| v != 0.0 && new_index[j] == usize::MAX)
+        {
+            return Err(CmsError::Component {
+                name: name.to_string(),
+                reason: format!(
+                    "dof {} carries damping but neither stiffness nor mass; give it a stiffness or a mass",
+                    coords_dofs[j]
+                ),
+            });
+        }
         let removed: Vec<Dof> = (0..n)
             .filter(|&j| new_index[j] == usize::MAX)
-            .map(|j| dofs[j])
+            .map(|j| coords_dofs[j])
             .collect();
-        let (k, m) = if removed.is_empty() {
-            (k, m)
+        let (k, m, c) = if removed.is_empty() {
+            (k, m, c)
         } else {
-            (
-                sub_sparse(k.as_ref(), &new_index, keep.len(), &keep),
-                sub_sparse(m.as_ref(), &new_index, keep.len(), &keep),
-            )
+            let cut = |a: &Csc| sub_sparse(a.as_ref(), &new_index, keep.len(), &keep);
+            (cut(&k), cut(&m), c.as_ref().map(cut))
         };
         let massless: Vec<Dof> = keep
             .iter()
             .filter(|&&j| md[j] <= MASSLESS_TOL * mmax || mmax == 0.0)
-            .map(|&j| dofs[j])
+            .map(|&j| coords_dofs[j])
             .collect();
-        let mut status = vec![DofStatus::Kept; n];
-        let mut rows: Vec<Vec<(usize, f64)>> = Vec::with_capacity(n);
-        for j in 0..n {
-            if new_index[j] == usize::MAX {
-                status[j] = DofStatus::Removed;
-                rows.push(Vec::new());
-            } else {
-                rows.push(vec![(new_index[j], 1.0)]);
+        let mut new_rows = Vec::with_capacity(rows.len());
+        for (p, row) in rows.into_iter().enumerate() {
+            let mut nr = Vec::with_capacity(row.len());
+            for (j, v) in row {
+                if new_index[j] == usize::MAX {
+                    if v != 0.0 {
+                        status[p] = DofStatus::Removed;
+                    }
+                } else {
+                    nr.push((new_index[j], v));
+                }
             }
+            if status[p] == DofStatus::Removed {
+                nr.clear();
+            }
+            new_rows.push(nr);
         }
-        let coords = keep.iter().map(|&j| Coord::Physical(dofs[j])).collect();
-        let phys_index = dofs.iter().enumerate().map(|(i, d)| (*d, i)).collect();
+        let coords = keep
+            .iter()
+            .map(|&j| Coord::Physical(coords_dofs[j]))
+            .collect();
+        let phys_index = phys.iter().enumerate().map(|(i, d)| (*d, i)).collect();
         let meta = Component {
             name: name.to_string(),
             k: Mat::zeros(0, 0),
@@ -289,21 +410,86 @@ impl SparseComponent {
             c: None,
             coords,
             nodes: geo,
-            phys: dofs,
+            phys,
             phys_index,
-            rows,
+            rows: new_rows,
             status,
             basis: None,
             report: crate::PrepReport {
                 removed,
                 massless,
-                fixed: Vec::new(),
-                dependent: Vec::new(),
-                k_asymmetry: ka,
-                m_asymmetry: ma,
+                fixed: constrained.0,
+                dependent: constrained.1,
+                k_asymmetry: asym.0,
+                m_asymmetry: asym.1,
             },
         };
-        Ok(SparseComponent { meta, k, m })
+        Ok(SparseComponent { meta, k, m, c })
+    }
+
+    /// The component with rigid-link dependent DOFs of `dofs` made coordinates, each in place
+    /// of one coordinate it depends on (the same pivots and `q = E q'` as the dense path, see
+    /// [`crate::craig_bampton`]): `K' = EᵀKE`, `M' = EᵀME`, `C' = EᵀCE` by sparse products
+    /// (E differs from the identity only in p sparse rows), and every recovery row `r`
+    /// becomes `r E`, so nothing n × n is formed.
+    fn with_dependent_coords(&self, dofs: &[Dof]) -> Result<SparseComponent, CmsError> {
+        let Some(swap) = self.meta.dependent_swap(dofs)? else {
+            return Ok(self.clone());
+        };
+        let n = self.meta.coords.len();
+        let mut erow: Vec<Option<Vec<(usize, f64)>>> = vec![None; n];
+        for (k, &pk) in swap.pivots.iter().enumerate() {
+            erow[pk] = Some(
+                (0..n)
+                    .filter(|&j| swap.w[(k, j)] != 0.0)
+                    .map(|j| (j, swap.w[(k, j)]))
+                    .collect(),
+            );
+        }
+        let unit = |i: usize| -> std::borrow::Cow<'_, [(usize, f64)]> {
+            match &erow[i] {
+                Some(r) => std::borrow::Cow::Borrowed(r.as_slice()),
+                None => std::borrow::Cow::Owned(vec![(i, 1.0)]),
+            }
+        };
+        let congruence = |a: &Csc| -> Csc {
+            let mut trip = Vec::with_capacity(a.compute_nnz());
+            for j in 0..n {
+                let ej = unit(j);
+                for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+                    for &(r, er) in unit(i).iter() {
+                        for &(c, ec) in ej.iter() {
+                            trip.push(faer::sparse::Triplet::new(r, c, er * v * ec));
+                        }
+                    }
+                }
+            }
+            let out = SparseColMat::try_new_from_triplets(n, n, &trip)
+                .expect("congruence indices lie inside the matrix");
+            symmetrized(out.as_ref()).0
+        };
+        let mut meta = self.meta.clone();
+        for (k, &pk) in swap.pivots.iter().enumerate() {
+            meta.coords[pk] = Coord::Physical(swap.new_dofs[k]);
+        }
+        for row in meta.rows.iter_mut() {
+            if row.iter().all(|&(j, _)| erow[j].is_none()) {
+                continue;
+            }
+            let mut acc: std::collections::BTreeMap<usize, f64> = Default::default();
+            for &(j, v) in row.iter() {
+                for &(c, e) in unit(j).iter() {
+                    *acc.entry(c).or_insert(0.0) += v * e;
+                }
+            }
+            *row = acc.into_iter().collect();
+        }
+        Ok(SparseComponent {
+            meta,
+            k: congruence(&self.k),
+            m: congruence(&self.m),
+            c: self.c.as_ref().map(congruence),
+        })
     }
 
     /// Number of coordinates (DOFs kept).
@@ -321,11 +507,17 @@ impl SparseComponent {
         &self.meta.report
     }
 
-    /// The same component with dense K and M (for small components).
+    /// True when the component carries discrete dampers (a damping matrix C).
+    pub fn has_damping(&self) -> bool {
+        self.c.is_some()
+    }
+
+    /// The same component with dense K, M and C (for small components).
     pub fn to_dense(&self) -> Component {
         let mut c = self.meta.clone();
         c.k = self.k.to_dense();
         c.m = self.m.to_dense();
+        c.c = self.c.as_ref().map(|x| x.to_dense());
         c
     }
 
@@ -421,6 +613,18 @@ pub fn craig_bampton_sparse(
     cfg: &CbConfig,
     progress: &mut dyn FnMut(CbStage, usize, usize),
 ) -> Result<(CbResult, SparseCbStats), CmsError> {
+    // Rigid-link dependent boundary DOFs become coordinates in place of independent ones.
+    let swapped;
+    let component = if cfg
+        .boundary
+        .iter()
+        .any(|d| is_dependent(&component.meta, *d))
+    {
+        swapped = component.with_dependent_coords(&cfg.boundary)?;
+        &swapped
+    } else {
+        component
+    };
     let meta = &component.meta;
     let name = meta.name().to_string();
     let (b, i) = split_boundary(meta, &cfg.boundary)?;
@@ -642,7 +846,18 @@ pub fn craig_bampton_sparse(
             .collect(),
         notes,
     };
-    let result = finish_reduction(meta, cfg, parts, full_mass, scale)?;
+    let c_mul = component
+        .c
+        .as_ref()
+        .map(|c| move |x: MatRef<'_, f64>| spmm(c.as_ref(), x));
+    let result = finish_reduction(
+        meta,
+        cfg,
+        parts,
+        full_mass,
+        scale,
+        c_mul.as_ref().map(|f| f as &DampingProduct<'_>),
+    )?;
     progress(CbStage::Assembly, 1, 1);
     Ok((result, stats))
 }
