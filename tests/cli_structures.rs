@@ -568,3 +568,253 @@ fn structure_errors_are_all_reported_with_file_and_line() {
     assert!(e.contains("--cb-modes") && e.contains("`x`"), "{e}");
     assert!(!out.exists());
 }
+
+/// A free-free chain of `n` masses of `M_KG` joined by `K_N_M` springs, with dashpots
+/// (`(i, j, c)`, 1-based DOFs, j = 0 for ground), written as Matrix Market files and a DOF map
+/// (grid i, component 1) in `dir`; returns the paths of K, M, C and the map.
+fn chain_files(dir: &Path, n: usize, dashpots: &[(usize, usize, f64)]) -> [String; 4] {
+    let mut k = format!(
+        "%%MatrixMarket matrix coordinate real symmetric\n{n} {n} {}\n",
+        2 * n - 1
+    );
+    for i in 1..=n {
+        let d = if i == 1 || i == n { 1.0 } else { 2.0 };
+        k += &format!("{i} {i} {}\n", d * K_N_M);
+        if i < n {
+            k += &format!("{} {i} {}\n", i + 1, -K_N_M);
+        }
+    }
+    let mut m = format!("%%MatrixMarket matrix coordinate real symmetric\n{n} {n} {n}\n");
+    for i in 1..=n {
+        m += &format!("{i} {i} {M_KG}\n");
+    }
+    let mut entries: Vec<(usize, usize, f64)> = Vec::new();
+    for &(a, b, c) in dashpots {
+        entries.push((a, a, c));
+        if b > 0 {
+            entries.push((b, b, c));
+            entries.push((a.max(b), a.min(b), -c));
+        }
+    }
+    let mut c = format!(
+        "%%MatrixMarket matrix coordinate real symmetric\n{n} {n} {}\n",
+        entries.len()
+    );
+    for (i, j, v) in entries {
+        c += &format!("{i} {j} {v}\n");
+    }
+    let mut dofs = String::from("grid,component\n");
+    for i in 1..=n {
+        dofs += &format!("{i},1\n");
+    }
+    let paths = ["k.mtx", "m.mtx", "c.mtx", "dofs.csv"].map(|f| dir.join(f));
+    for (p, text) in paths.iter().zip([k, m, c, dofs]) {
+        std::fs::write(p, text).unwrap();
+    }
+    paths.map(|p| s(&p))
+}
+
+/// `rotorvib cb --c` writes the reduced damping beside K̂ and M̂ in the same symmetric Matrix
+/// Market form, on the dense path (a 5-mass chain) and on the sparse path (a 2101-mass chain,
+/// above the dense limit): read back, it equals `TᵀCT` formed here from the input C and the
+/// written transformation to 1e-12, and the sparse path's fixed-interface frequencies are the
+/// fixed-free chain's closed form.
+#[test]
+fn cb_writes_the_reduced_damping_matrix_that_reads_back_as_t_transpose_c_t() {
+    for (n, modes) in [(5usize, 2usize), (2101, 30)] {
+        let dir = tempfile::tempdir().unwrap();
+        let dashpots = [(2, n - 1, 30.0), (n, 0, 10.0), (3, 4, 5.0)];
+        let [k, m, c, dofs] = chain_files(dir.path(), n, &dashpots);
+        let out = dir.path().join("cb");
+        let modes_s = modes.to_string();
+        ok(&[
+            "cb",
+            "--k",
+            &k,
+            "--m",
+            &m,
+            "--c",
+            &c,
+            "--dof-map",
+            &dofs,
+            "--boundary",
+            "1 1",
+            "--modes",
+            &modes_s,
+            "--out",
+            &s(&out),
+        ]
+        .map(String::from));
+        let t = read_real(&out.join("transformation.mtx"));
+        let cr = read_real(&out.join("c_reduced.mtx"));
+        assert_eq!((t.nrows(), t.ncols()), (n, 1 + modes));
+        assert_eq!((cr.nrows(), cr.ncols()), (1 + modes, 1 + modes));
+        // C T from the dashpot list, then Tᵀ (C T).
+        let mut ct = Mat::<f64>::zeros(n, t.ncols());
+        for &(a, b, cv) in &dashpots {
+            for col in 0..t.ncols() {
+                let rel = t[(a - 1, col)] - if b > 0 { t[(b - 1, col)] } else { 0.0 };
+                ct[(a - 1, col)] += cv * rel;
+                if b > 0 {
+                    ct[(b - 1, col)] -= cv * rel;
+                }
+            }
+        }
+        let want = t.transpose() * &ct;
+        let scale = (0..want.nrows())
+            .flat_map(|i| (0..want.ncols()).map(move |j| (i, j)))
+            .fold(0.0f64, |a, (i, j)| a.max(want[(i, j)].abs()));
+        for i in 0..want.nrows() {
+            for j in 0..want.ncols() {
+                assert!(
+                    (cr[(i, j)] - want[(i, j)]).abs() <= 1e-12 * scale,
+                    "n = {n}: C_hat ({i},{j}) {} vs {}",
+                    cr[(i, j)],
+                    want[(i, j)]
+                );
+            }
+        }
+        let check = std::fs::read_to_string(out.join("check.txt")).unwrap();
+        assert!(check.contains("c_reduced.mtx"), "{check}");
+        let sparse = check
+            .lines()
+            .any(|l| l.starts_with("solver") && l.contains("sparse:"));
+        assert_eq!(sparse, n > 2000, "{check}");
+        // Interior: the chain of N = n − 1 masses held at mass 1, fixed-free:
+        // ω_j = 2 √(k/m) sin((2j − 1)π / (2(2N + 1))).
+        let fixed = read_fixed(&out);
+        let big_n = (n - 1) as f64;
+        for (j, (f, _)) in fixed.iter().take(modes).enumerate() {
+            let w = 2.0
+                * (K_N_M / M_KG).sqrt()
+                * ((2 * j + 1) as f64 * PI / (2.0 * (2.0 * big_n + 1.0))).sin();
+            assert!(
+                (2.0 * PI * f - w).abs() < 1e-8 * w,
+                "n = {n}, mode {}",
+                j + 1
+            );
+        }
+    }
+    // Without --c there is no c_reduced.mtx, and a C of the wrong size names both sizes.
+    let dir = tempfile::tempdir().unwrap();
+    let [k, m, _, dofs] = chain_files(dir.path(), 5, &[(2, 3, 1.0)]);
+    let out = dir.path().join("cb");
+    ok(&[
+        "cb",
+        "--k",
+        &k,
+        "--m",
+        &m,
+        "--dof-map",
+        &dofs,
+        "--boundary",
+        "1 1",
+        "--modes",
+        "1",
+        "--out",
+        &s(&out),
+    ]
+    .map(String::from));
+    assert!(!out.join("c_reduced.mtx").exists());
+    let other = tempfile::tempdir().unwrap();
+    let [_, _, c6, _] = chain_files(other.path(), 6, &[(2, 3, 1.0)]);
+    let e = fails(
+        &[
+            "cb",
+            "--k",
+            &k,
+            "--m",
+            &m,
+            "--c",
+            &c6,
+            "--dof-map",
+            &dofs,
+            "--boundary",
+            "1 1",
+            "--modes",
+            "1",
+            "--out",
+            &s(&dir.path().join("never")),
+        ]
+        .map(String::from),
+    );
+    assert!(
+        e.contains("6×6") && e.contains("5×5") && e.contains("c.mtx"),
+        "{e}"
+    );
+    assert!(!dir.path().join("never").exists());
+}
+
+/// Runs `scenario` (in `dir`) into `out` and returns its summary.json.
+fn run_summary(scenario: &Path, out: &Path) -> serde_json::Value {
+    ok(&["run".into(), s(scenario), "--out".into(), s(out)]);
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The PI of every record of the `nb-response` analysis, in order.
+fn nb_pi(summary: &serde_json::Value) -> Vec<f64> {
+    summary["analyses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["name"] == "nb-response")
+        .unwrap()["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["pi_percent"].as_f64().unwrap())
+        .collect()
+}
+
+/// The shipped seat-damper scenario: its plant carries the seat dampers' full modal damping
+/// matrix and residual pseudo-modes, its truncation error at N_b/rev against the full model is
+/// below 1e-6, and every N_b/rev PI equals that of the same structure exported with every mode
+/// (the file edited here) to 0.05 percentage points, while plain truncation at the same cutoff
+/// misses the in-plane MSA's PI by more than 10 points.
+#[test]
+fn the_seat_damper_scenario_matches_its_untruncated_plant() {
+    let work = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let sub = work.path().join("generic-5-blade");
+    std::fs::create_dir(&sub).unwrap();
+    let scenario = work.path().join("seat-damper.toml");
+    std::fs::copy(root.join("generic-5-blade-seat-damper.toml"), &scenario).unwrap();
+    let airframe =
+        std::fs::read_to_string(root.join("generic-5-blade/airframe-seat-damper.toml")).unwrap();
+    let write = |text: &str| {
+        std::fs::write(sub.join("airframe-seat-damper.toml"), text).unwrap();
+    };
+    write(&airframe);
+    let shipped = run_summary(&scenario, &work.path().join("shipped"));
+    let plant = &shipped["structure_plant"];
+    assert_eq!(plant["damping_matrix"], true);
+    assert!(plant["residual_pseudo_modes"].as_u64().unwrap() > 0);
+    let err = plant["truncation_error"][0]["rel_error"].as_f64().unwrap();
+    assert_eq!(plant["truncation_error"][0]["freq_hz"], 25.0);
+    assert!(err < 1e-6, "truncation error {err:e}");
+    // Every mode kept, no residual vectors: the untruncated plant.
+    let export = "cutoff_hz = 100.0\nresidual_vectors = true\n";
+    assert!(
+        airframe.ends_with(export),
+        "the [export] table ends the file"
+    );
+    let base = &airframe[..airframe.len() - export.len()];
+    write(&format!("{base}cutoff_hz = 1.0e6\n"));
+    let full = run_summary(&scenario, &work.path().join("full"));
+    write(&format!("{base}cutoff_hz = 100.0\n"));
+    let plain = run_summary(&scenario, &work.path().join("plain"));
+    let (a, b, c) = (nb_pi(&shipped), nb_pi(&full), nb_pi(&plain));
+    assert_eq!(a.len(), 6);
+    for (x, y) in a.iter().zip(&b) {
+        assert!(
+            (x - y).abs() < 0.05,
+            "PI {x} with residual vectors vs {y} untruncated"
+        );
+    }
+    let worst = c
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst > 10.0, "plain truncation is off by only {worst}");
+}

@@ -43,6 +43,10 @@ pub struct CbArgs {
     /// Mass matrix.
     #[arg(long = "m", value_name = "M", help = format!("Mass matrix: {}", rotorvib_io::matrix_source_help()))]
     m: String,
+    /// Viscous damping matrix of discrete dampers (N·s/m; NASTRAN's BAA), same rows as K and
+    /// M; its reduction `TᵀCT` is written as c_reduced.mtx.
+    #[arg(long = "c", value_name = "C", help = format!("Optional viscous damping matrix of the discrete dampers, same rows as K and M (written reduced as c_reduced.mtx): {}", rotorvib_io::matrix_source_help()))]
+    c: Option<String>,
     /// DOF map CSV: one `grid,component` row per matrix row (component 1-6).
     #[arg(long, value_name = "MAP.csv")]
     dof_map: PathBuf,
@@ -140,7 +144,10 @@ fn read_nodes(path: &Path) -> Result<Vec<Node>> {
 fn write_options(args: &CbArgs) -> WriteOptions {
     let mut inputs = vec![args.dof_map.clone()];
     inputs.extend(args.nodes.clone());
-    for spec in [&args.k, &args.m] {
+    for spec in [Some(&args.k), Some(&args.m), args.c.as_ref()]
+        .into_iter()
+        .flatten()
+    {
         // `FILE` or `FILE:NAME` (a matrix of a multi-matrix file).
         inputs.push(PathBuf::from(spec));
         if let Some((file, _)) = spec.rsplit_once(':') {
@@ -242,6 +249,14 @@ fn check_items(cb: &CbResult, stats: Option<&SparseCbStats>) -> Vec<(String, Str
         }
     }
     v.push(("reduced_coords".into(), cb.reduced.n_coords().to_string()));
+    v.push((
+        "damping_matrix".into(),
+        if cb.reduced.c().is_some() {
+            "discrete dampers: C reduced as T^T C T (c_reduced.mtx)".into()
+        } else {
+            "none".into()
+        },
+    ));
     v.push(("fixed_interface_modes_kept".into(), cb.n_modes.to_string()));
     v.push((
         "residual_vectors".into(),
@@ -429,6 +444,10 @@ pub fn run(args: &CbArgs) -> Result<()> {
     let cwd = Path::new("");
     let k = read_sparse_source(&args.k).map_err(|e| anyhow!("--k: {e}"))?;
     let m = read_sparse_source(&args.m).map_err(|e| anyhow!("--m: {e}"))?;
+    let c = match &args.c {
+        Some(spec) => Some(read_sparse_source(spec).map_err(|e| anyhow!("--c: {e}"))?),
+        None => None,
+    };
     let dofs = read_dof_map_source(&args.dof_map.to_string_lossy(), cwd)
         .map_err(|e| anyhow!("--dof-map: {e}"))?;
     let boundary = read_dof_list(&args.boundary, "--boundary")?;
@@ -456,7 +475,7 @@ pub fn run(args: &CbArgs) -> Result<()> {
         .unwrap_or("component")
         .to_string();
     let reduce = || -> std::result::Result<_, rotorvib_cms::CmsError> {
-        let c = SparseComponent::from_matrices(&name, k, m, dofs, &nodes)?;
+        let c = SparseComponent::from_matrices_with_damping(&name, k, m, c, dofs, &nodes)?;
         let mut bars = StageBars::new();
         let r = craig_bampton_auto(&c, &cfg, &mut |stage, done, total| {
             bars.report(stage, done, total)
@@ -464,8 +483,12 @@ pub fn run(args: &CbArgs) -> Result<()> {
         bars.finish();
         r
     };
-    let (cb, stats) =
-        reduce().map_err(|e| anyhow!("reduction of K = {}, M = {}: {e}", args.k, args.m))?;
+    let with_c = args
+        .c
+        .as_ref()
+        .map_or_else(String::new, |c| format!(", C = {c}"));
+    let (cb, stats) = reduce()
+        .map_err(|e| anyhow!("reduction of K = {}, M = {}{with_c}: {e}", args.k, args.m))?;
 
     let mut files: Vec<(String, String)> = Vec::new();
     let p = |n: &str| args.out.join(n);
@@ -477,6 +500,12 @@ pub fn run(args: &CbArgs) -> Result<()> {
         "m_reduced.mtx".into(),
         mtx(cb.reduced.m(), MmSymmetry::Symmetric, &p("m_reduced.mtx"))?,
     ));
+    if let Some(c) = cb.reduced.c() {
+        files.push((
+            "c_reduced.mtx".into(),
+            mtx(c, MmSymmetry::Symmetric, &p("c_reduced.mtx"))?,
+        ));
+    }
     files.push((
         "transformation.mtx".into(),
         mtx(
