@@ -1061,3 +1061,127 @@ fn frf_grids_and_threads_are_bounded() {
     let rows = std::fs::read_to_string(&out).unwrap().lines().count();
     assert!(rows > 50, "{rows} rows");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Numbers in messages print in their shortest form, and every count a scenario declares is held
+// to a stated budget at its own line.
+// ---------------------------------------------------------------------------------------------
+
+/// The column (1-based) of `needle` in line `line` of `text`.
+fn col_of(text: &str, line: usize, needle: &str) -> usize {
+    text.lines().nth(line - 1).unwrap().find(needle).unwrap() + 1
+}
+
+#[cfg(unix)]
+#[test]
+fn numbers_in_messages_take_their_shortest_form() {
+    for (from, to, at, message) in [
+        (
+            "amplitude = 1255.0",
+            "amplitude = -1e300",
+            "-1e300",
+            "amplitude must be finite and non-negative, got -1e300",
+        ),
+        (
+            "freq_hz = [1.0, 100.0]",
+            "freq_hz = [1e300, 1.0]",
+            "[1e300",
+            "analysis 'floor-sweep': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got [1e300, 1]",
+        ),
+        (
+            "speed_band_percent = 5.0",
+            "speed_band_percent = 1e300",
+            "1e300",
+            "analysis 'rotor-speed': speed_band_percent must lie in (0, 100), got 1e300",
+        ),
+        (
+            "lower = 2.0e4",
+            "lower = 3.0e300",
+            "3.0e300",
+            "analysis 'msa-tuning': bounds [3e300, 200000] must be finite with lower < upper",
+        ),
+    ] {
+        let (dir, sc, text) = example_edited(|t| t.replace(from, to));
+        let line = line_of(&text, to);
+        let needle = format!(
+            "scenario.toml:{line}:{}: {message}",
+            col_of(&text, line, at)
+        );
+        expect_bounded(dir.path(), &sc, &[&needle]);
+        // No number spelt out in full (1e300 has 301 digits).
+        let (_, err, _) = run_bounded(&["check".into(), s(&sc)], dir.path());
+        assert!(!err.contains("0000000000"), "a number in full:\n{err}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn counts_a_scenario_declares_are_held_to_their_budget() {
+    // A robust tuning of two variables: rotor speeds × load cases × (starts + 1) × 20 000
+    // evaluations may not exceed 10⁸ closed-loop solves. 400 speeds and 8 starts are 7.2·10⁷;
+    // 600 are 1.08·10⁸.
+    let robust = |samples: usize| {
+        move |t: String| {
+            without_analyses(t)
+                + &format!(
+                    "[[analyses]]\nname = \"rt\"\nkind = \"robust-tune\"\ndevice_set = \"msa\"\n\
+                     starts = 8\nsamples = {samples}\n\
+                     tune = [{{ device = \"msa\", parameter = \"spring_stiffness_n_per_m\", lower = 2.0e4, upper = 2.0e5 }}, \
+                     {{ device = \"msa\", parameter = \"beater_mass_kg\", lower = 1.0, upper = 10.0 }}]\n"
+                )
+        }
+    };
+    let (dir, sc, _) = example_edited(robust(400));
+    let (code, err, _) = run_bounded(&["check".into(), s(&sc)], dir.path());
+    assert_eq!(code, Some(0), "within the budget:\n{err}");
+    let (dir, sc, text) = example_edited(robust(600));
+    let line = line_of(&text, "samples = 600");
+    let needle = format!(
+        "scenario.toml:{line}:11: analysis 'rt': 600 rotor speeds × 1 load case × 9 searches (8 starts and a confirming one) × 20000 evaluations = 108000000 closed-loop solves in the worst case, more than the budget of 100000000"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+
+    // A sweep's table: points × configurations × load cases × outputs rows, at most 2·10⁶.
+    // 100 000 points × 4 configurations × 1 load case × 2 outputs = 8·10⁵ pass; with all five
+    // outputs and a second load case, 4·10⁶ do not.
+    let (dir, sc, _) = example_edited(|t| t.replace("points = 400", "points = 100000"));
+    let (code, err, _) = run_bounded(&["check".into(), s(&sc)], dir.path());
+    assert_eq!(code, Some(0), "within the budget:\n{err}");
+    let (dir, sc, text) = example_edited(|t| {
+        t.replace("points = 400", "points = 100000")
+            .replace(
+                "outputs = [\"cockpit.az\", \"seat.az\"]",
+                "outputs = [\"gearbox.az\", \"roof.az\", \"cockpit.az\", \"cabin.az\", \"seat.az\"]",
+            )
+            .replace(
+                "[[sensors]]\nchannel = \"cockpit.az\"",
+                "[[load_cases]]\nname = \"roof\"\nforces = [{ channel = \"roof.fz\", amplitude = 100.0 }]\n\n[[sensors]]\nchannel = \"cockpit.az\"",
+            )
+    });
+    let line = line_of(&text, "points = 100000");
+    let needle = format!(
+        "scenario.toml:{line}:10: analysis 'floor-sweep': 100000 points × 4 configurations × 2 load cases × 5 outputs = 4000000 table rows, more than the budget of 2000000"
+    );
+    expect_bounded(dir.path(), &sc, &[&needle, "1 problem"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_folder_named_as_the_scenario_is_one_message_that_says_so_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("scenario.toml");
+    std::fs::create_dir(&sc).unwrap();
+    let work = tempfile::tempdir().unwrap();
+    for cmd in ["check", "run"] {
+        let (code, err, secs) = run_bounded(&[cmd.into(), s(&sc)], work.path());
+        assert_eq!(code, Some(1), "rotorvib {cmd}: {err}");
+        assert!(secs < 20.0);
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(err.matches("error:").count(), 1, "{err}");
+        assert!(err.contains("scenario.toml"), "{err}");
+        for os in ["(os error", "Is a directory", "is a folder"] {
+            assert!(err.matches(os).count() <= 1, "said twice:\n{err}");
+        }
+        assert_eq!(std::fs::read_dir(work.path()).unwrap().count(), 0);
+    }
+}

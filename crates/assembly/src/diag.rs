@@ -178,27 +178,9 @@ pub fn format_diagnostics(file: &Path, items: &[Diagnostic]) -> String {
     out
 }
 
-/// A number as messages print it: the shortest text that reads back to the same `f64`, in
-/// scientific notation when plain decimals would be long (below 10⁻⁴ or from 10¹⁶ on), so that no
-/// message carries a 300-digit number.
-pub fn num(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// `x` rounded to 12 significant digits: a grid point or a range end as the user means it
-/// (297, not 296.99999999999994 after a trip through rad/s); the change is below 10⁻¹² relative.
-pub fn as_meant(x: f64) -> f64 {
-    if x.is_finite() {
-        format!("{x:.11e}").parse().unwrap_or(x)
-    } else {
-        x
-    }
-}
+/// A number as messages print it, and a number as the user means it (the rules live in
+/// rotorvib-ss, which every crate that words a message can reach).
+pub use rotorvib_ss::{as_meant, num};
 
 /// A TOML value as a message shows it: numbers by [`num`], other values in TOML syntax.
 pub fn value_text(v: &toml::Value) -> String {
@@ -244,24 +226,6 @@ impl fmt::Display for Place {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn numbers_print_short_and_read_back_exactly() {
-        for x in [
-            0.1,
-            296.99999999999994,
-            1e300,
-            -2.5e-9,
-            1.7976931348623157e308,
-            61590.0,
-        ] {
-            let s = num(x);
-            assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
-            assert!(s.len() <= 24, "{s}");
-        }
-        assert_eq!(num(1e300), "1e300");
-        assert_eq!(num(61590.0), "61590");
-    }
 
     #[test]
     fn parser_messages_name_the_key() {

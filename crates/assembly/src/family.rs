@@ -35,7 +35,7 @@
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
-use rotorvib_ss::{FrequencyResponse, FrfOptions, SsError, StateSpace};
+use rotorvib_ss::{FrequencyResponse, FrfOptions, SsError, StateSpace, num};
 use thiserror::Error;
 
 /// Errors of plant families.
@@ -153,7 +153,10 @@ impl std::fmt::Display for FamilyWarning {
                 behaviour,
             } => write!(
                 f,
-                "value {value} lies outside the grid [{lo}, {hi}]: {}",
+                "value {} lies outside the grid [{}, {}]: {}",
+                num(*value),
+                num(*lo),
+                num(*hi),
                 match behaviour {
                     OutsideGrid::Clamp => "clamped to the nearest end",
                     OutsideGrid::Extrapolate => "extrapolated from the end interval",
@@ -543,25 +546,26 @@ impl PlantFamily {
         }
         for (i, &g) in grid.iter().enumerate() {
             if !g.is_finite() {
-                return Err(bad(format!("grid value {i} is {g}")));
+                return Err(bad(format!("grid value {i} is {}", num(g))));
             }
             if i > 0 && g <= grid[i - 1] {
                 return Err(bad(format!(
-                    "grid values must increase strictly: value {i} ({g}) follows {}",
-                    grid[i - 1]
+                    "grid values must increase strictly: value {i} ({}) follows {}",
+                    num(g),
+                    num(grid[i - 1])
                 )));
             }
         }
         if !(opts.light_damping_max.is_finite() && opts.light_damping_max > 0.0) {
             return Err(bad(format!(
                 "light_damping_max must be positive, got {}",
-                opts.light_damping_max
+                num(opts.light_damping_max)
             )));
         }
         if !opts.min_basis_cosine.is_finite() || opts.min_basis_cosine.abs() > 1.0 {
             return Err(bad(format!(
                 "min_basis_cosine must lie in [-1, 1], got {}",
-                opts.min_basis_cosine
+                num(opts.min_basis_cosine)
             )));
         }
         for (i, p) in plants.iter().enumerate().skip(1) {

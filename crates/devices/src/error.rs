@@ -1,5 +1,6 @@
 //! Typed errors of the device library.
 
+use rotorvib_ss::num;
 use thiserror::Error;
 
 /// Everything that can go wrong when a device is built, changed or evaluated.
@@ -9,7 +10,7 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum DeviceError {
     /// A physical value that must be non-negative is negative.
-    #[error("element '{element}': {property} is {value}, it must not be negative")]
+    #[error("element '{element}': {property} is {}, it must not be negative", num(*value))]
     Negative {
         /// The element (or parameter) name.
         element: String,
@@ -19,7 +20,7 @@ pub enum DeviceError {
         value: f64,
     },
     /// A value is NaN or infinite.
-    #[error("element '{element}': {property} is {value}, it must be a finite number")]
+    #[error("element '{element}': {property} is {}, it must be a finite number", num(*value))]
     NonFinite {
         /// The element (or parameter) name.
         element: String,
@@ -72,7 +73,7 @@ pub enum DeviceError {
         known: String,
     },
     /// A parameter value lies outside its physical bounds.
-    #[error("parameter '{name}' = {value} lies outside its physical bounds [{min}, {max}]{open}", open = if *lower_open { " (lower bound excluded)" } else { "" })]
+    #[error("parameter '{name}' = {} lies outside its physical bounds [{}, {}]{open}", num(*value), num(*min), num(*max), open = if *lower_open { " (lower bound excluded)" } else { "" })]
     OutOfBounds {
         /// The parameter name.
         name: String,
@@ -86,7 +87,7 @@ pub enum DeviceError {
         lower_open: bool,
     },
     /// A frequency is NaN or infinite (or negative where only ω ≥ 0 is meaningful).
-    #[error("frequency {omega_rad_s} rad/s is not valid here: {reason}")]
+    #[error("frequency {} rad/s is not valid here: {reason}", num(*omega_rad_s))]
     BadFrequency {
         /// The offending value.
         omega_rad_s: f64,
@@ -95,8 +96,9 @@ pub enum DeviceError {
     },
     /// The internal block D_ii(ω) is singular: an undamped internal resonance lies at ω.
     #[error(
-        "the internal dynamic stiffness is singular at {omega_rad_s} rad/s ({freq_hz:.6} Hz): an undamped internal resonance (DOF '{dof}') lies at this frequency",
-        freq_hz = omega_rad_s / (2.0 * std::f64::consts::PI)
+        "the internal dynamic stiffness is singular at {} rad/s ({} Hz): an undamped internal resonance (DOF '{dof}') lies at this frequency",
+        num(*omega_rad_s),
+        num(rotorvib_ss::hz_of_rad_s(*omega_rad_s))
     )]
     SingularInternal {
         /// The frequency, rad/s.
@@ -124,7 +126,8 @@ pub enum DeviceError {
     },
     /// A structural loss factor has no causal time-domain realization.
     #[error(
-        "element '{element}' has structural loss factor {loss_factor}, which has no causal realization; use realization_at(ω) for the equivalent viscous damping c = ηk/ω at the frequency of interest"
+        "element '{element}' has structural loss factor {}, which has no causal realization; use realization_at(ω) for the equivalent viscous damping c = ηk/ω at the frequency of interest",
+        num(*loss_factor)
     )]
     NoCausalRealization {
         /// The element with the loss factor.

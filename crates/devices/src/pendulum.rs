@@ -151,12 +151,18 @@ pub fn pendulum_length_m(
 ) -> Result<f64, DeviceError> {
     if !(order_per_rev.is_finite() && order_per_rev > 0.0) {
         return Err(DeviceError::Tuning {
-            reason: format!("the tuning order must be positive, got {order_per_rev}/rev"),
+            reason: format!(
+                "the tuning order must be positive, got {}/rev",
+                rotorvib_ss::num(order_per_rev)
+            ),
         });
     }
     if !(pivot_radius_m.is_finite() && pivot_radius_m > 0.0) {
         return Err(DeviceError::Tuning {
-            reason: format!("the pivot radius must be positive, got {pivot_radius_m} m"),
+            reason: format!(
+                "the pivot radius must be positive, got {} m",
+                rotorvib_ss::num(pivot_radius_m)
+            ),
         });
     }
     let p2 = order_per_rev * order_per_rev;

@@ -202,7 +202,10 @@ pub fn msa_tuning_kb(
     ])?;
     if strut_stiffness_n_per_m.is_nan() || strut_stiffness_n_per_m <= 0.0 {
         return Err(DeviceError::Tuning {
-            reason: format!("strut stiffness {strut_stiffness_n_per_m} N/m must be positive"),
+            reason: format!(
+                "strut stiffness {} N/m must be positive",
+                rotorvib_ss::num(strut_stiffness_n_per_m)
+            ),
         });
     }
     let a = omega_rad_s * omega_rad_s * beater_mass_kg;
@@ -224,7 +227,10 @@ pub fn msa_tuning_omega(
     ])?;
     if strut_stiffness_n_per_m.is_nan() || strut_stiffness_n_per_m <= 0.0 {
         return Err(DeviceError::Tuning {
-            reason: format!("strut stiffness {strut_stiffness_n_per_m} N/m must be positive"),
+            reason: format!(
+                "strut stiffness {} N/m must be positive",
+                rotorvib_ss::num(strut_stiffness_n_per_m)
+            ),
         });
     }
     Ok(

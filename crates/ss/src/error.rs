@@ -85,8 +85,10 @@ pub enum SsError {
     },
     /// A frequency lies on (or numerically on) a pole of the plant: G(jω) does not exist.
     #[error(
-        "frequency {omega_rad_s} rad/s ({freq_hz} Hz) lies on the pole {pole} of the plant: the response is singular there",
-        freq_hz = omega_rad_s / (2.0 * std::f64::consts::PI)
+        "frequency {} rad/s ({} Hz) lies on the pole {} of the plant: the response is singular there",
+        crate::num(*omega_rad_s),
+        crate::num(crate::hz_of_rad_s(*omega_rad_s)),
+        crate::numbers::complex(*pole)
     )]
     PoleOnAxis {
         /// The frequency asked for, rad/s.
@@ -96,7 +98,8 @@ pub enum SsError {
     },
     /// `I + G_yu K` (or `I ∓ D₁D₂` for a state-space feedback) is singular.
     #[error(
-        "the feedback loop is ill-posed at {omega_rad_s} rad/s: I + G K is singular (reciprocal condition {rcond:.3e})"
+        "the feedback loop is ill-posed at {} rad/s: I + G K is singular (reciprocal condition {rcond:.3e})",
+        crate::num(*omega_rad_s)
     )]
     IllPosedLoop {
         /// The frequency, rad/s (`f64::INFINITY` for the static, D-matrix test).

@@ -26,6 +26,7 @@ pub mod error;
 pub mod freqresp;
 pub mod grid;
 pub mod interconnect;
+pub mod numbers;
 pub mod poles;
 pub mod signals;
 pub mod statespace;
@@ -46,10 +47,14 @@ pub use freqresp::{
     AccuracyCheck, FrequencyResponse, FrfGrid, FrfOptions, FrfPath, FrfScratch, POLE_TOLERANCE,
     Parallelism, PathChoice, Pole, PrepReport,
 };
-pub use grid::{GridTooLarge, MAX_FREQUENCY_POINTS, MAX_RESPONSE_VALUES, check_frequency_points};
+pub use grid::{
+    GridTooLarge, MAX_FREQUENCY_POINTS, MAX_RESPONSE_VALUES, check_frequency_points,
+    frequency_grid_hz, hz_of_rad_s,
+};
 pub use interconnect::{
     ClosedResponse, FeedbackSign, LoopBlocks, append, feedback, parallel, series, static_gain,
 };
+pub use numbers::{as_meant, num};
 pub use poles::{PoleClass, PoleInfo, Stability, damp, poles, stability};
 pub use signals::{
     AlgebraicLoopPolicy, Connection, ImplicitConnections, InterconnectSpec, Interconnected,

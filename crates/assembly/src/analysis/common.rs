@@ -253,7 +253,7 @@ pub(crate) fn band_fraction(a: &AnalysisSpec, name: &str, d: &mut Diagnostics) -
                 &p.span(),
                 format!(
                     "analysis '{name}': speed_band_percent must lie in (0, 100), got {}",
-                    p.get_ref()
+                    rotorvib_ss::num(*p.get_ref())
                 ),
             );
             None

@@ -10,7 +10,6 @@ use rotorvib_io::{CsvCell, CsvTable};
 use rotorvib_ss::{FrequencyResponse, Quantity, stability};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::f64::consts::PI;
 
 /// The `harmonic` kind in the registry.
 pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
@@ -135,7 +134,7 @@ pub(crate) fn harmonic(
             .response(model, &built.refs(&base.members), &w, lc.omega_rad_s)
             .map_err(|e| loop_err(a, e))?;
         let w_sensors = sensor_weights_at(model, lc.omega_rad_s, a)?;
-        let freq_hz = lc.omega_rad_s / (2.0 * PI);
+        let freq_hz = rotorvib_ss::hz_of_rad_s(lc.omega_rad_s);
         let mut cases: Vec<(&Config, Vec<c64>, &Verdict, Option<HarmonicBalance>)> = Vec::new();
         if sets.is_empty() {
             cases.push((&base, z0.clone(), &base_verdict, None));

@@ -5,7 +5,6 @@ use crate::model::{Analysis, AnalysisKind, Model};
 use crate::run::*;
 use rotorvib_io::{CsvCell, CsvTable};
 use serde::Serialize;
-use std::f64::consts::PI;
 
 /// The `parameter` kind in the registry.
 pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
@@ -117,7 +116,7 @@ pub(crate) fn parameter_study(
                     CsvCell::Text(lc.name.clone()),
                     CsvCell::Text(label),
                     CsvCell::Real(v),
-                    CsvCell::Real(om / (2.0 * PI)),
+                    CsvCell::Real(rotorvib_ss::hz_of_rad_s(om)),
                     CsvCell::Real(j),
                     CsvCell::Real(j0),
                     CsvCell::Real(pi),
@@ -127,7 +126,7 @@ pub(crate) fn parameter_study(
                     devices: c.label.clone(),
                     parameter: family.parameter().to_string(),
                     value: v,
-                    freq_hz: om / (2.0 * PI),
+                    freq_hz: rotorvib_ss::hz_of_rad_s(om),
                     j,
                     j0,
                     pi_percent: pi,
@@ -137,7 +136,7 @@ pub(crate) fn parameter_study(
             for w in &warnings {
                 report.push(crate::run::ReportItem::Warning {
                     analysis: Some(a.name.clone()),
-                    message: format!("at {} = {v}: {w}", family.parameter()),
+                    message: format!("at {} = {}: {w}", family.parameter(), rotorvib_ss::num(v)),
                 });
             }
         }

@@ -7,7 +7,7 @@ use crate::run::*;
 use faer::c64;
 use rayon::prelude::*;
 use rotorvib_io::{CsvCell, CsvTable};
-use rotorvib_ss::{FrequencyResponse, Parallelism, Quantity};
+use rotorvib_ss::{FrequencyResponse, Parallelism, Quantity, hz_of_rad_s, num};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -17,6 +17,11 @@ pub(crate) const KIND: AnalysisKindInfo = AnalysisKindInfo {
     help: "response over a band; keys: freq_hz = [lo, hi] (Hz), points (400), log (true), outputs, load_cases",
     validate,
 };
+
+/// The most rows a sweep's table may have (points × configurations × load cases × outputs, the
+/// devices' internal outputs not counted): its rows are held until the run's files are written,
+/// about 0.3 kB each, so the budget keeps a sweep under about 0.6 GB.
+pub const MAX_SWEEP_ROWS: usize = 2_000_000;
 
 /// The fields of a sweep analysis.
 #[derive(Debug, Clone, Serialize)]
@@ -95,7 +100,7 @@ pub(crate) fn sweep(
     let plant = &model.plant;
     let mut data = SweepData {
         analysis: a.name.clone(),
-        freq_hz: omegas.iter().map(|w| w / (2.0 * PI)).collect(),
+        freq_hz: omegas.iter().map(|&w| hz_of_rad_s(w)).collect(),
         curves: Vec::new(),
     };
     let (base, sets) = configs(model, a);
@@ -233,7 +238,7 @@ pub(crate) fn sweep(
             let mut best = vec![(0.0f64, 0.0f64); names.len()];
             for (k, r) in per_freq.into_iter().enumerate() {
                 let (z, acc) = r?;
-                let f_hz = omegas[k] / (2.0 * PI);
+                let f_hz = data.freq_hz[k];
                 for (i, v) in z.iter().chain(&acc).enumerate() {
                     data.curves[first + i].values.push(*v);
                     if v.norm() > best[i].0 {
@@ -263,8 +268,8 @@ pub(crate) fn sweep(
     }
     Ok((
         SweepSummary {
-            freq_lo_hz: omegas.first().copied().unwrap_or(0.0) / (2.0 * PI),
-            freq_hi_hz: omegas.last().copied().unwrap_or(0.0) / (2.0 * PI),
+            freq_lo_hz: data.freq_hz.first().copied().unwrap_or(0.0),
+            freq_hi_hz: data.freq_hz.last().copied().unwrap_or(0.0),
             points: omegas.len(),
             peaks,
         },
@@ -287,7 +292,7 @@ pub(crate) fn validate(
         loads: _,
         load_cases: _,
         sensors,
-        sets: _,
+        sets,
         devices: _,
         actuators: _,
     } = *cx;
@@ -295,7 +300,7 @@ pub(crate) fn validate(
         Some(r) => {
             let v = r.get_ref();
             if v.len() != 2 || !v.iter().all(|x| x.is_finite() && *x >= 0.0) || v[1] <= v[0] {
-                d.at(&r.span(), format!("analysis '{name}': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got {v:?}"));
+                d.at(&r.span(), format!("analysis '{name}': freq_hz must be [lo, hi] with 0 <= lo < hi (Hz), got [{}]", v.iter().map(|&x| num(x)).collect::<Vec<_>>().join(", ")));
                 None
             } else {
                 Some((v[0], v[1]))
@@ -373,18 +378,34 @@ pub(crate) fn validate(
         }
         pos
     });
+    if let Some(n) = points {
+        let configs = 1 + a.device_sets.as_ref().map_or(sets.len(), Vec::len);
+        let rows = n
+            .saturating_mul(configs)
+            .saturating_mul(cx.load_cases.len().max(1))
+            .saturating_mul(outputs.len().max(1));
+        if rows > MAX_SWEEP_ROWS {
+            let span = a.points.as_ref().map_or(a.kind.span(), |p| p.span());
+            d.at(
+                &span,
+                format!(
+                    "analysis '{name}': {n} points × {configs} configurations × {} load case{} × {} output{} = {rows} table rows, more than the budget of {MAX_SWEEP_ROWS} (lower points, or split the sweep)",
+                    cx.load_cases.len().max(1),
+                    if cx.load_cases.len() > 1 { "s" } else { "" },
+                    outputs.len().max(1),
+                    if outputs.len() > 1 { "s" } else { "" },
+                ),
+            );
+            return None;
+        }
+    }
     match (range, points) {
         (Some((lo, hi)), Some(n)) => {
-            let omegas = (0..n)
-                .map(|k| {
-                    let t = k as f64 / (n - 1) as f64;
-                    let f = if log && lo > 0.0 {
-                        lo * (hi / lo).powf(t)
-                    } else {
-                        lo + (hi - lo) * t
-                    };
-                    2.0 * PI * f
-                })
+            // The points in Hz as meant (exact decimal steps), then ω = 2πf; the tables print
+            // f again through `hz_of_rad_s`, which gives each point back exactly.
+            let omegas = rotorvib_ss::frequency_grid_hz(lo, hi, n, log && lo > 0.0)
+                .into_iter()
+                .map(|f| 2.0 * PI * f)
                 .collect();
             Some(AnalysisKind::Sweep {
                 omegas_rad_s: omegas,

@@ -7,7 +7,7 @@ use crate::run::*;
 use rotorvib_io::{CsvCell, CsvTable};
 use rotorvib_objective::ParameterWeights;
 use rotorvib_objective::SensorWeights;
-use rotorvib_ss::{FrequencyResponse, Quantity};
+use rotorvib_ss::{FrequencyResponse, Quantity, num};
 use serde::Serialize;
 
 /// The `robust-tune` kind in the registry.
@@ -169,7 +169,7 @@ pub(crate) fn tune(
                 for w in &g.warnings {
                     report.push(crate::run::ReportItem::Warning {
                         analysis: Some(a.name.clone()),
-                        message: format!("at {} = {v}: {w}", family.parameter()),
+                        message: format!("at {} = {}: {w}", family.parameter(), num(v)),
                     });
                 }
                 let sub = faer::Mat::from_fn(rows.len(), cols.len(), |i, j| {
@@ -287,13 +287,16 @@ pub(crate) fn tune(
         multi_start: MultiStartConfig {
             starts: t.starts,
             seed: 20_261_213,
-            local: NelderMeadConfig::default(),
+            local: NelderMeadConfig {
+                max_evaluations: NELDER_MEAD_EVALUATIONS as usize,
+                ..NelderMeadConfig::default()
+            },
         },
         scalar: ScalarConfig {
             grid_points: 61,
             spacing: GridSpacing::Linear,
             x_tolerance: 1e-10,
-            max_evaluations: 2000,
+            max_evaluations: SCALAR_EVALUATIONS as usize,
         },
     };
     let report = problem.tune(&config).map_err(terr)?;
@@ -335,8 +338,8 @@ pub(crate) fn tune(
             "parameter {} over {} values in [{}, {}] ({})",
             model.family.as_ref().map_or("", |f| f.parameter()),
             values.len(),
-            values.first().copied().unwrap_or(f64::NAN),
-            values.last().copied().unwrap_or(f64::NAN),
+            num(values.first().copied().unwrap_or(f64::NAN)),
+            num(values.last().copied().unwrap_or(f64::NAN)),
             if *worst { "worst case" } else { "mean" }
         ),
         (None, robust) => match robust {
@@ -391,6 +394,86 @@ pub(crate) fn validate(
         actuators: _,
     } = *cx;
     validate_tune(spec, a, name, loads, load_cases, sets, devices, d)
+}
+
+/// The most closed-loop solves a tuning may need in the worst case: points of its objective
+/// (rotor speeds or parameter values; 1 for a single frequency) × load cases × J evaluations the
+/// search may make ((starts + 1) × [`NELDER_MEAD_EVALUATIONS`] for several variables, with one
+/// start 1 × …; [`SCALAR_EVALUATIONS`] for one variable). 10⁸ solves of a small plant take minutes; more is a typing
+/// slip in `samples`, `starts` or `values`, refused at `check` with the line of the count.
+pub const TUNING_SOLVE_BUDGET: u64 = 100_000_000;
+
+/// The J evaluations one bounded Nelder–Mead search may make (each start, and the search that
+/// confirms the best start).
+pub const NELDER_MEAD_EVALUATIONS: u64 = 20_000;
+
+/// The J evaluations the one-variable search (grid scan and Brent) may make.
+pub const SCALAR_EVALUATIONS: u64 = 2_000;
+
+/// Refuses a tuning whose worst-case work exceeds [`TUNING_SOLVE_BUDGET`], at the line of the
+/// count that makes it (`samples`, `values` or `starts`, else the analysis's `kind`).
+#[allow(clippy::too_many_arguments)]
+fn tuning_budget(
+    a: &AnalysisSpec,
+    name: &str,
+    (speeds, values): (Option<usize>, Option<usize>),
+    cases: usize,
+    variables: usize,
+    starts: usize,
+    d: &mut Diagnostics,
+) {
+    let points = speeds.or(values).unwrap_or(1) as u64;
+    let (search, evaluations) = if variables > 1 {
+        // Each start runs one bounded search, and with several starts one more confirms the best.
+        let runs = if starts > 1 { starts + 1 } else { 1 };
+        (
+            format!(
+                "{runs} search{} ({starts} start{}{}) × {NELDER_MEAD_EVALUATIONS} evaluations",
+                if runs == 1 { "" } else { "es" },
+                if starts == 1 { "" } else { "s" },
+                if starts > 1 {
+                    " and a confirming one"
+                } else {
+                    ""
+                }
+            ),
+            runs as u64 * NELDER_MEAD_EVALUATIONS,
+        )
+    } else {
+        (
+            format!("{SCALAR_EVALUATIONS} evaluations"),
+            SCALAR_EVALUATIONS,
+        )
+    };
+    let cases = cases.max(1) as u64;
+    let solves = points.saturating_mul(cases).saturating_mul(evaluations);
+    if solves <= TUNING_SOLVE_BUDGET {
+        return;
+    }
+    let (what, span) = if let (Some(_), Some(s)) = (speeds, &a.samples) {
+        (format!("{points} rotor speeds"), s.span())
+    } else if let (Some(_), Some(v)) = (values, &a.values) {
+        (format!("{points} parameter values"), v.span())
+    } else if let (true, Some(s)) = (variables > 1, &a.starts) {
+        (
+            format!("{points} point{}", if points == 1 { "" } else { "s" }),
+            s.span(),
+        )
+    } else {
+        (
+            format!("{points} point{}", if points == 1 { "" } else { "s" }),
+            a.kind.span(),
+        )
+    };
+    d.at(
+        &span,
+        format!(
+            "analysis '{name}': {what} × {cases} load case{} × {search} = {} closed-loop solves in the worst case, more than the budget of {} (lower samples, values or starts)",
+            if cases == 1 { "" } else { "s" },
+            rotorvib_ss::num(solves as f64),
+            rotorvib_ss::num(TUNING_SOLVE_BUDGET as f64),
+        ),
+    );
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -489,7 +572,7 @@ pub(crate) fn validate_tune(
             }
         };
         if !(lo.is_finite() && hi.is_finite() && lo < hi) || (log && lo <= 0.0) {
-            d.at(&v.lower.span(), format!("analysis '{name}': bounds [{lo}, {hi}] must be finite with lower < upper (and lower > 0 on a log scale)"));
+            d.at(&v.lower.span(), format!("analysis '{name}': bounds [{}, {}] must be finite with lower < upper (and lower > 0 on a log scale)", num(lo), num(hi)));
         }
         let start = v.start.as_ref().map(|s| *s.get_ref());
         if let Some(s0) = start
@@ -497,7 +580,12 @@ pub(crate) fn validate_tune(
         {
             d.at(
                 &v.start.as_ref().expect("given").span(),
-                format!("analysis '{name}': start {s0} lies outside [{lo}, {hi}]"),
+                format!(
+                    "analysis '{name}': start {} lies outside [{}, {}]",
+                    num(s0),
+                    num(lo),
+                    num(hi)
+                ),
             );
         }
         let params = devices[di].recipe.parameters(1.0);
@@ -509,7 +597,6 @@ pub(crate) fn validate_tune(
             && let Some(p) = params.iter().find(|p| p.name == *v.parameter.get_ref())
             && !(lo..=hi).contains(&p.value)
         {
-            use crate::diag::num;
             d.at(
                 &v.parameter.span(),
                 format!(
@@ -616,6 +703,18 @@ pub(crate) fn validate_tune(
             4
         }
     };
+    tuning_budget(
+        a,
+        name,
+        (
+            robust_spec.map(|(_, n, _)| n),
+            over_parameter.as_ref().map(|(v, _)| v.len()),
+        ),
+        load_cases.len(),
+        variables.len(),
+        starts,
+        d,
+    );
     Some(AnalysisKind::Tune(TuneSpec {
         set: set?,
         variables,

@@ -33,7 +33,13 @@ pub(crate) fn table_numbers(
         };
         match x {
             Some(x) if x.is_finite() => out.push((k.clone(), x)),
-            _ => d.at(span, format!("{what}.{k} must be a finite number, got {v}")),
+            _ => d.at(
+                span,
+                format!(
+                    "{what}.{k} must be a finite number, got {}",
+                    crate::diag::value_text(v)
+                ),
+            ),
         }
     }
     out
@@ -252,7 +258,10 @@ fn value_problem(x: f64) -> Option<String> {
     if x.is_finite() {
         beyond_physics(x)
     } else {
-        Some(format!("is {x}: it must be a finite number"))
+        Some(format!(
+            "is {}: it must be a finite number",
+            crate::diag::num(x)
+        ))
     }
 }
 

@@ -1,7 +1,7 @@
 //! Validation of `[[load_cases]]`, `[[sensors]]` and the parameter cost `[objective]`.
 
 use super::*;
-use crate::diag::Diagnostics;
+use crate::diag::{Diagnostics, num};
 use crate::schema::ScenarioSpec;
 use faer::c64;
 use rotorvib_devices::Role;
@@ -83,7 +83,10 @@ pub(crate) fn validate_loads(
             if !amp.is_finite() || amp < 0.0 {
                 d.at(
                     &f.amplitude.span(),
-                    format!("amplitude must be finite and non-negative, got {amp}"),
+                    format!(
+                        "amplitude must be finite and non-negative, got {}",
+                        num(amp)
+                    ),
                 );
             }
             let phase = f.phase_deg.as_ref().map_or(0.0, |p| *p.get_ref());
@@ -138,7 +141,7 @@ pub(crate) fn validate_sensors(
                     &w.span(),
                     format!(
                         "sensor '{ch}': weight must be finite and non-negative, got {}",
-                        w.get_ref()
+                        num(*w.get_ref())
                     ),
                 );
                 1.0
@@ -240,7 +243,8 @@ pub(crate) fn validate_parameter_costs(
             d.at(
                 &c.weight.span(),
                 format!(
-                    "parameter cost '{dev}.{par}': weight must be finite and non-negative, got {w}"
+                    "parameter cost '{dev}.{par}': weight must be finite and non-negative, got {}",
+                    num(w)
                 ),
             );
         }
@@ -248,7 +252,8 @@ pub(crate) fn validate_parameter_costs(
             d.at(
                 &c.reference.span(),
                 format!(
-                    "parameter cost '{dev}.{par}': reference must be finite and positive, got {r}"
+                    "parameter cost '{dev}.{par}': reference must be finite and positive, got {}",
+                    num(r)
                 ),
             );
         }

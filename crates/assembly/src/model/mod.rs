@@ -68,7 +68,7 @@ pub struct Rotor {
 impl Rotor {
     /// The blade-passage frequency N_b·Ω/(2π), Hz.
     pub fn nb_per_rev_hz(&self) -> f64 {
-        self.blades as f64 * self.omega_rad_s / (2.0 * PI)
+        rotorvib_ss::hz_of_rad_s(self.blades as f64 * self.omega_rad_s)
     }
 }
 
@@ -368,7 +368,10 @@ pub(crate) fn positive_finite(d: &mut Diagnostics, v: &Spanned<f64>, what: &str)
     } else {
         d.at(
             &v.span(),
-            format!("{what} must be a positive finite number, got {x}"),
+            format!(
+                "{what} must be a positive finite number, got {}",
+                crate::diag::num(x)
+            ),
         );
         None
     }

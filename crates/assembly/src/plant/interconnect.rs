@@ -98,7 +98,10 @@ pub(crate) fn build_interconnect_plant(
             if !(zeta.is_finite() && zeta > 0.0) {
                 d.at(
                     &v.damping_ratio.span(),
-                    format!("subsystem '{name}': damping_ratio must be positive, got {zeta}"),
+                    format!(
+                        "subsystem '{name}': damping_ratio must be positive, got {}",
+                        rotorvib_ss::num(zeta)
+                    ),
                 );
             }
             match (q, bw) {

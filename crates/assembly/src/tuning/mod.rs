@@ -105,7 +105,7 @@ pub enum TuningError {
         reason: String,
     },
     /// A value given to the engine is out of its domain.
-    #[error("{name} = {value} is invalid: {reason}")]
+    #[error("{name} = {} is invalid: {reason}", rotorvib_ss::num(*value))]
     InvalidValue {
         /// What the value is.
         name: String,
@@ -119,14 +119,15 @@ pub enum TuningError {
     Shape(String),
     /// A sample frequency of the objective has no cached plant blocks.
     #[error(
-        "no cached plant blocks at {omega_rad_s} rad/s (evaluate the plant at the objective's frequencies)"
+        "no cached plant blocks at {} rad/s (evaluate the plant at the objective's frequencies)",
+        rotorvib_ss::num(*omega_rad_s)
     )]
     MissingFrequency {
         /// The frequency, rad/s.
         omega_rad_s: f64,
     },
     /// The baseline (fixtures only) loop failed at a sample: J₀ is undefined.
-    #[error("baseline (fixtures only) at {omega_rad_s} rad/s: {reason}")]
+    #[error("baseline (fixtures only) at {} rad/s: {reason}", rotorvib_ss::num(*omega_rad_s))]
     Baseline {
         /// The frequency, rad/s.
         omega_rad_s: f64,

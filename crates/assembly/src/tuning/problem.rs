@@ -8,7 +8,7 @@ use rotorvib_objective::optimize::{
     Bound, Bounds, GridSpacing, OptimizeError, minimize_scalar, multi_start,
 };
 use rotorvib_objective::{BandStatistic, PerformanceIndex, band_value, pi_percent};
-use rotorvib_ss::{ClosureScratch, LoopCache};
+use rotorvib_ss::{ClosureScratch, LoopCache, num};
 
 /// Per-frequency data of a sample: the kernel's cached loop blocks (terminal rows converted to
 /// displacement, `G_yw w` and `G_zw w` formed once per load case).
@@ -368,7 +368,12 @@ impl TuningProblem {
             if !(xi.is_finite() && xi >= v.lower && xi <= v.upper) {
                 return Err(TuningError::BadVariable {
                     variable: format!("{}.{}", self.devices[v.device].name, v.parameter),
-                    reason: format!("value {xi} lies outside [{}, {}]", v.lower, v.upper),
+                    reason: format!(
+                        "value {} lies outside [{}, {}]",
+                        num(xi),
+                        num(v.lower),
+                        num(v.upper)
+                    ),
                 });
             }
         }
@@ -668,26 +673,32 @@ pub(crate) fn resolve_variable(
     if !(v.lower.is_finite() && v.upper.is_finite() && v.lower < v.upper) {
         return Err(bad(format!(
             "bounds [{}, {}] must be finite with lower < upper",
-            v.lower, v.upper
+            num(v.lower),
+            num(v.upper)
         )));
     }
     if !(p.bounds.contains(v.lower) && p.bounds.contains(v.upper)) {
         return Err(bad(format!(
             "bounds [{}, {}] leave the physical range [{}, {}]",
-            v.lower, v.upper, p.bounds.min, p.bounds.max
+            num(v.lower),
+            num(v.upper),
+            num(p.bounds.min),
+            num(p.bounds.max)
         )));
     }
     if v.scale == VariableScale::Logarithmic && v.lower <= 0.0 {
         return Err(bad(format!(
             "a logarithmic variable needs a positive lower bound, got {}",
-            v.lower
+            num(v.lower)
         )));
     }
     let start = v.start.unwrap_or(p.value);
     if !(start.is_finite() && start >= v.lower && start <= v.upper) {
         return Err(bad(format!(
-            "start {start} lies outside the bounds [{}, {}]",
-            v.lower, v.upper
+            "start {} lies outside the bounds [{}, {}]",
+            num(start),
+            num(v.lower),
+            num(v.upper)
         )));
     }
     Ok(ResolvedVariable {
