@@ -33,7 +33,7 @@ fn run_example(edit: impl Fn(String) -> String) -> (tempfile::TempDir, String) {
 /// The report lines of `analysis` (they start with its name after the indent).
 fn lines_of<'a>(out: &'a str, analysis: &str) -> Vec<&'a str> {
     out.lines()
-        .filter(|l| l.trim_start().split_whitespace().next() == Some(analysis))
+        .filter(|l| l.split_whitespace().next() == Some(analysis))
         .collect()
 }
 
