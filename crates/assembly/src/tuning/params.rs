@@ -59,8 +59,10 @@ impl ParameterSlot {
             Err(TuningError::BadVariable {
                 variable: self.label(),
                 reason: format!(
-                    "value {value} lies outside [{}, {}]",
-                    self.lower, self.upper
+                    "value {} lies outside [{}, {}]",
+                    rotorvib_ss::num(value),
+                    rotorvib_ss::num(self.lower),
+                    rotorvib_ss::num(self.upper)
                 ),
             })
         }
