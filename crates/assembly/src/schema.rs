@@ -32,6 +32,9 @@ pub struct ScenarioSpec {
     /// Force actuators for harmonic (active) control.
     #[serde(default)]
     pub actuators: Vec<Spanned<crate::model::ActuatorSpec>>,
+    /// Linear feedback controllers K(s) from sensors to actuators.
+    #[serde(default)]
+    pub controllers: Vec<Spanned<crate::model::ControllerSpec>>,
     /// Named sets of treatment devices evaluated together (default: one set with every treatment).
     #[serde(default)]
     pub device_sets: Vec<Spanned<DeviceSetSpec>>,
@@ -474,6 +477,8 @@ pub struct AnalysisSpec {
     pub step_gain: Option<Spanned<f64>>,
     /// Harmonic control: the steps of the iterative update (default 20).
     pub iterations: Option<Spanned<i64>>,
+    /// Feedback control: the `[[controllers]]` closed together (default: all).
+    pub controllers: Option<Vec<Spanned<String>>>,
 }
 
 /// One tuning variable: a device parameter with bounds.

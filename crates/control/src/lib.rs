@@ -127,6 +127,48 @@ impl ActuatorLag {
             }
         }
     }
+
+    /// A state-space realization `(A, B, C, D)` of H(s), single input (the command, N) and single
+    /// output (the delivered force, N), for closed-loop poles: ideal `D = 1` with no state; the
+    /// first-order lag `ẋ = −ω_c x + ω_c u`, `f = x`; the second-order lag
+    /// `ẍ + 2ζω_n ẋ + ω_n² x = ω_n² u`, `f = x`, with states `[x, ẋ]`. Its frequency response
+    /// `C (jωI − A)⁻¹ B + D` is [`ActuatorLag::gain`].
+    ///
+    /// ```
+    /// use rotorvib_control::ActuatorLag;
+    /// let [a, b, c, d] = ActuatorLag::FirstOrder { corner_rad_s: 10.0 }.realization();
+    /// assert_eq!((a[(0, 0)], b[(0, 0)], c[(0, 0)], d[(0, 0)]), (-10.0, 10.0, 1.0, 0.0));
+    /// ```
+    pub fn realization(&self) -> [Mat<f64>; 4] {
+        match *self {
+            ActuatorLag::Ideal => [
+                Mat::zeros(0, 0),
+                Mat::zeros(0, 1),
+                Mat::zeros(1, 0),
+                Mat::from_fn(1, 1, |_, _| 1.0),
+            ],
+            ActuatorLag::FirstOrder { corner_rad_s: wc } => [
+                Mat::from_fn(1, 1, |_, _| -wc),
+                Mat::from_fn(1, 1, |_, _| wc),
+                Mat::from_fn(1, 1, |_, _| 1.0),
+                Mat::zeros(1, 1),
+            ],
+            ActuatorLag::SecondOrder {
+                natural_rad_s: wn,
+                damping_ratio: z,
+            } => {
+                let mut a = Mat::zeros(2, 2);
+                a[(0, 1)] = 1.0;
+                a[(1, 0)] = -wn * wn;
+                a[(1, 1)] = -2.0 * z * wn;
+                let mut b = Mat::zeros(2, 1);
+                b[(1, 0)] = wn * wn;
+                let mut c = Mat::zeros(1, 2);
+                c[(0, 0)] = 1.0;
+                [a, b, c, Mat::zeros(1, 1)]
+            }
+        }
+    }
 }
 
 /// The mechanical power of the force phasor `force` (N) acting on the relative velocity phasor

@@ -2,7 +2,7 @@
 //! two-mass plant and against the KKT conditions.
 
 use faer::{Mat, c64};
-use rotorvib_control::{ControlError, ControlProblem};
+use rotorvib_control::{ActuatorLag, ControlError, ControlProblem};
 
 /// Two masses: k1, c1 from ground to m1; k2, c2 from m1 to m2. Receptance G(ω) = (K − ω²M +
 /// jωC)⁻¹ written out as the 2 × 2 inverse.
@@ -282,6 +282,47 @@ fn limited_optimum_meets_the_kkt_conditions_and_beats_every_feasible_sample() {
                 })
                 .collect();
             assert!(p.cost(&v).total() >= jl * (1.0 - 1e-12));
+        }
+    }
+}
+
+/// C (jωI − A)⁻¹ B + D of a realization with at most two states, by Cramer's rule.
+fn realized_gain(r: &[Mat<f64>; 4], omega: f64) -> c64 {
+    let [a, b, c, d] = r;
+    let s = c64::new(0.0, omega);
+    let n = a.nrows();
+    let x: Vec<c64> = match n {
+        0 => Vec::new(),
+        1 => vec![c64::new(b[(0, 0)], 0.0) / (s - a[(0, 0)])],
+        _ => {
+            // (sI − A) x = b for 2×2.
+            let (p, q, r2, t) = (s - a[(0, 0)], -a[(0, 1)], -a[(1, 0)], s - a[(1, 1)]);
+            let det = p * t - q * r2;
+            let (b0, b1) = (c64::new(b[(0, 0)], 0.0), c64::new(b[(1, 0)], 0.0));
+            vec![(b0 * t - q * b1) / det, (p * b1 - r2 * b0) / det]
+        }
+    };
+    (0..n).map(|i| x[i] * c[(0, i)]).sum::<c64>() + d[(0, 0)]
+}
+
+#[test]
+fn lag_realizations_reproduce_the_lag_gains() {
+    let lags = [
+        ActuatorLag::Ideal,
+        ActuatorLag::FirstOrder {
+            corner_rad_s: 2.0 * std::f64::consts::PI * 40.0,
+        },
+        ActuatorLag::SecondOrder {
+            natural_rad_s: 2.0 * std::f64::consts::PI * 60.0,
+            damping_ratio: 0.7,
+        },
+    ];
+    for lag in lags {
+        let r = lag.realization();
+        for omega in [0.0, 10.0, 125.66, 377.0, 2000.0] {
+            let h = lag.gain(omega);
+            let e = (realized_gain(&r, omega) - h).norm() / h.norm();
+            assert!(e < 1e-12, "{lag:?} at {omega} rad/s: error {e:e}");
         }
     }
 }

@@ -8,6 +8,7 @@
 
 pub mod acsr;
 mod common;
+pub mod feedback;
 pub mod harmonic;
 pub mod modes;
 pub mod parameter;
@@ -19,6 +20,7 @@ pub mod tune;
 
 pub(crate) use acsr::*;
 pub(crate) use common::*;
+pub(crate) use feedback::*;
 pub(crate) use harmonic::*;
 pub(crate) use parameter::*;
 pub(crate) use rpm::*;
@@ -77,6 +79,9 @@ pub enum AnalysisKind {
     /// Optimal harmonic control by force actuators (T-matrix method), alone and with each
     /// device set.
     HarmonicControl(ControlSpec),
+    /// Feedback controllers K(s) closed on the plant with each device set: responses, J and
+    /// closed-loop stability.
+    FeedbackControl(FeedbackSpec),
 }
 
 /// A tuning study.
@@ -110,6 +115,7 @@ impl AnalysisKind {
             AnalysisKind::Parameter { .. } => "parameter",
             AnalysisKind::Study(_) => "study",
             AnalysisKind::HarmonicControl(_) => "harmonic_control",
+            AnalysisKind::FeedbackControl(_) => "feedback_control",
         }
     }
 }
@@ -166,6 +172,7 @@ pub const ANALYSIS_KINDS: &[AnalysisKindInfo] = &[
     modes::KIND,
     study::KIND,
     acsr::KIND,
+    feedback::KIND,
 ];
 
 /// What an analysis's run may read and change: the model (a tuning writes its optimum into the
@@ -250,6 +257,14 @@ pub(crate) fn run_kind(
             out.report
                 .extend(lines.into_iter().map(crate::run::ReportItem::Text));
             summary.control = Some(records);
+            table
+        }
+        AnalysisKind::FeedbackControl(spec) => {
+            let mut lines = Vec::new();
+            let (records, table) = feedback_control(model, a, spec, frf, built, &mut lines)?;
+            out.report
+                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
+            summary.feedback = Some(records);
             table
         }
         AnalysisKind::Modes { .. } => {

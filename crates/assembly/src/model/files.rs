@@ -14,6 +14,11 @@ use std::path::{Path, PathBuf};
 pub(crate) fn data_files(spec: &ScenarioSpec, base: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     plant_files(spec.plant.get_ref(), base, &mut out);
+    for c in &spec.controllers {
+        for (_, m) in super::controllers::controller_sources(c.get_ref()) {
+            out.push(base.join(matrix_file(m.get_ref())));
+        }
+    }
     let mut unique = Vec::new();
     for p in out {
         if !unique.contains(&p) {

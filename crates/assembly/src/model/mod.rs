@@ -19,6 +19,7 @@ use toml::Spanned;
 pub use crate::analysis::{ANALYSIS_KINDS, AnalysisKind, TuneSpec};
 mod actuators;
 mod analyses;
+mod controllers;
 mod devices;
 mod files;
 mod loads;
@@ -28,6 +29,8 @@ use crate::plant::*;
 use actuators::*;
 pub use actuators::{Actuator, ActuatorSpec};
 use analyses::*;
+use controllers::*;
+pub use controllers::{Controller, ControllerSpec, ControllerTarget};
 use devices::*;
 use loads::*;
 
@@ -170,6 +173,8 @@ pub struct Model {
     pub device_sets: Vec<DeviceSet>,
     /// Force actuators for harmonic control.
     pub actuators: Vec<Actuator>,
+    /// Linear feedback controllers K(s) from sensors to actuators.
+    pub controllers: Vec<Controller>,
     /// Analyses, in file order.
     pub analyses: Vec<Analysis>,
     /// The diagonal parameter cost R of the objective (empty: R = 0).
@@ -242,6 +247,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
     let device_sets = validate_device_sets(&spec, &devices, &mut d);
     let actuators = validate_actuators(&spec, &built.channels, &mut d);
+    let controllers = validate_controllers(&spec, &base, &built.channels, &actuators, &mut d);
     let parameter_costs = validate_parameter_costs(&spec, &devices, &mut d);
     let analyses = validate_analyses(
         &spec,
@@ -278,6 +284,7 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         devices,
         device_sets,
         actuators,
+        controllers,
         analyses,
         parameter_costs,
         flight_states: built.flight_states,

@@ -194,6 +194,9 @@ pub struct AnalysisSummary {
     /// Harmonic control: one record per load case and configuration.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control: Option<Vec<crate::analysis::acsr::ControlRecord>>,
+    /// Feedback control: one record per load case and configuration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feedback: Option<Vec<crate::analysis::feedback::FeedbackRecord>>,
 }
 
 /// A finished run: the summary and one table per analysis (file name, table).
@@ -354,6 +357,7 @@ pub fn run_with_studies(
             parameter: None,
             study: None,
             control: None,
+            feedback: None,
         };
         let table = run_kind(
             &mut RunCx {
