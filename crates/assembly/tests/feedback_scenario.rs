@@ -210,3 +210,45 @@ fn positive_velocity_feedback_is_reported_unstable_with_its_poles() {
     let text: Vec<String> = out.report.iter().map(|i| format!("{i:?}")).collect();
     assert!(text.iter().any(|t| t.contains("UNSTABLE")), "{text:?}");
 }
+
+/// The scenario's text with `from` replaced by `to`, loaded: its validation message.
+fn invalid(from: &str, to: &str) -> String {
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/two-mass-feedback.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains(from));
+    match load_scenario(&p, &text.replacen(from, to, 1)) {
+        Ok(_) => panic!("{to} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_controllers_are_refused_with_their_place() {
+    // D of the dashpot is 1×2; with one sensor it must be 1×1.
+    let e = invalid(
+        "sensors = [\"m1.vx\", \"m2.vx\"]\nactuators = [\"pair\"]\n",
+        "sensors = [\"m1.vx\"]\nactuators = [\"pair\"]\n",
+    );
+    assert!(
+        e.contains("controller 'dashpot': d is 1x2, expected 1x1"),
+        "{e}"
+    );
+    let e = invalid("sensors = [\"m2.ax\"]", "sensors = [\"m2.az\"]");
+    assert!(
+        e.contains("controller 'lowpass': no plant output named 'm2.az'"),
+        "{e}"
+    );
+    let e = invalid("actuators = [\"m1.fx\"]", "actuators = [\"m1.fz\"]");
+    assert!(
+        e.contains("neither an [[actuators]] name nor a plant input"),
+        "{e}"
+    );
+    let e = invalid("K_lowpass_B.mtx", "K_missing_B.mtx");
+    assert!(e.contains("controller 'lowpass': b"), "{e}");
+    let e = invalid(
+        "controllers = [\"negative\"]",
+        "controllers = [\"negativ\"]",
+    );
+    assert!(e.contains("no controller named 'negativ'"), "{e}");
+}
