@@ -86,8 +86,8 @@ impl PyScenario {
         let list = PyList::empty(py);
         for s in &self.model.sensors {
             let d = PyDict::new(py);
-            d.set_item("channel", &self.model.plant.outputs()[s.output].name)?;
-            d.set_item("axis", self.model.output_axes.get(s.output))?;
+            d.set_item("channel", &s.name)?;
+            d.set_item("axis", &s.axis)?;
             d.set_item("weight", s.weight)?;
             list.append(d)?;
         }

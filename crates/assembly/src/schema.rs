@@ -466,6 +466,9 @@ pub struct AnalysisSpec {
     pub pi_limit_percent: Option<Spanned<f64>>,
     /// Study: the probability that the worst sensor ratio exceeds this limit is reported.
     pub ratio_limit: Option<Spanned<f64>>,
+    /// Harmonic, tune, robust-tune, rpm, parameter and harmonic control: the analysis's own
+    /// performance sensors, written as `[[sensors]]` entries (default: the scenario's).
+    pub sensors: Option<Vec<Spanned<SensorSpec>>>,
     /// Harmonic control: the actuators (default: all).
     pub actuators: Option<Vec<Spanned<String>>>,
     /// Harmonic control: the effort weight r of R_u = r·I, in J's unit per N² (default 0).

@@ -88,15 +88,18 @@ fn the_coupled_rotor_equals_the_rotor_closed_as_a_hub_impedance() {
         });
         let lu = lhs.partial_piv_lu();
         for s in &off.sensors {
-            let name = &off.plant.outputs()[s.output].name;
+            let rotorvib_assembly::model::SensorChannel::Plant(output) = s.channel else {
+                panic!("the rotor plant's sensors are plant outputs");
+            };
+            let name = &off.plant.outputs()[output].name;
             let o_on = idx_out(&on, name);
             for j in 0..off.plant.n_inputs() {
                 let gyw = Mat::from_fn(3, 1, |i, _| g_off[(hub_y[i], j)]);
                 let y = faer::linalg::solvers::Solve::solve(&lu, &gyw);
                 let ky = &k * &y;
-                let mut z = g_off[(s.output, j)];
+                let mut z = g_off[(output, j)];
                 for l in 0..3 {
-                    z -= g_off[(s.output, hub_u[l])] * ky[(l, 0)];
+                    z -= g_off[(output, hub_u[l])] * ky[(l, 0)];
                 }
                 let r = g_on[(o_on, j)];
                 let scale = z.norm().max(r.norm()).max(1e-30);

@@ -197,16 +197,18 @@ struct Blocks {
     s: Mat<c64>,
 }
 
+/// `sensors` is L(ω) of the sensors over the measured rows ([`SensorMap::matrix`]), `None` when
+/// every sensor is a plant output (L = I).
 fn blocks(
     model: &Model,
     acts: &[&Actuator],
     l: &ClosedLoop,
     refs: &[(usize, &dyn rotorvib_devices::Device)],
-    w: &[c64],
+    (w, sensors): (&[c64], Option<&Mat<c64>>),
     omega: f64,
 ) -> Result<Blocks, crate::loops::LoopError> {
     let n_in = model.plant.n_inputs();
-    let nz = model.sensors.len();
+    let nz = sensors.map_or(model.sensors.len(), |s| s.ncols());
     let mut ws = vec![w.to_vec()];
     ws.extend(acts.iter().map(|a| a.input_pattern(n_in)));
     let r = l.responses(model, refs, &ws, omega)?;
@@ -237,9 +239,17 @@ fn blocks(
     let m = acts.len();
     let h: Vec<c64> = acts.iter().map(|a| a.lag.gain(omega)).collect();
     let strokes: Vec<Vec<c64>> = (0..m).map(|j| stroke(&r[1 + j])).collect();
+    let t = Mat::from_fn(nz, m, |i, j| r[1 + j][i] * h[j]);
+    let (z0, t) = match sensors {
+        None => (r[0][..nz].to_vec(), t),
+        Some(l) => {
+            let z0 = l * Mat::from_fn(nz, 1, |i, _| r[0][i]);
+            ((0..l.nrows()).map(|i| z0[(i, 0)]).collect(), l * &t)
+        }
+    };
     Ok(Blocks {
-        z0: r[0][..nz].to_vec(),
-        t: Mat::from_fn(nz, m, |i, j| r[1 + j][i] * h[j]),
+        z0,
+        t,
         s0: stroke(&r[0]),
         s: Mat::from_fn(m, m, |i, j| strokes[j][i] * h[j]),
     })
@@ -309,7 +319,14 @@ pub(crate) fn harmonic_control(
         .map(|&i| &model.actuators[i])
         .collect();
     let act_names: Vec<String> = acts.iter().map(|x| x.name.clone()).collect();
-    let mut rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let map = SensorMap::new(model);
+    let mut rows: Vec<usize> = map.rows().to_vec();
+    let sensor_matrix = |built: &Built, om: f64| -> Result<Option<Mat<c64>>, RunError> {
+        if map.is_identity() {
+            return Ok(None);
+        }
+        map.matrix(model, a, |i| built.lti(i), om).map(Some)
+    };
     rows.extend(acts.iter().flat_map(|x| x.terminals.iter().map(|t| t.0)));
     let (base, sets) = configs(model, a);
     let stab_omega = model.rotor.blades as f64 * model.rotor.omega_rad_s;
@@ -358,15 +375,16 @@ pub(crate) fn harmonic_control(
                 sensor_weights_at(model, om, a)?,
                 ParameterWeights::zero(0),
                 &[1.0],
-                &z0[..model.sensors.len()],
+                &map.phasors(model, a, |i| built.lti(i), om, &z0)?,
             )
             .map_err(|e| obj(e.to_string()))
         };
         let index = index_at(built, om)?;
-        let (mut z_nominal, _) = base_loop
+        let (z_nominal, _) = base_loop
             .response(model, &built.refs(&base.members), &w, om)
             .map_err(|e| loop_err(a, e))?;
-        z_nominal.truncate(model.sensors.len());
+        let z_nominal = map.phasors(model, a, |i| built.lti(i), om, &z_nominal)?;
+        let lm = sensor_matrix(built, om)?;
         // The sensor part of J through the objective's one definition of J.
         let sensor_j = |index: &PerformanceIndex, z: &[c64]| -> Result<(f64, f64), RunError> {
             let v = index
@@ -377,7 +395,8 @@ pub(crate) fn harmonic_control(
         for case in &cases {
             let c = case.config;
             let refs = built.refs(&c.members);
-            let b = blocks(model, &acts, &case.l, &refs, &w, om).map_err(|e| loop_err(a, e))?;
+            let b = blocks(model, &acts, &case.l, &refs, (&w, lm.as_ref()), om)
+                .map_err(|e| loop_err(a, e))?;
             let gcost = parameter_cost(
                 model,
                 a,
@@ -448,11 +467,8 @@ pub(crate) fn harmonic_control(
                     .map_err(|e| obj(format!("iterative update: {e}")))?;
                 let iteration = iteration_record(&problem, &index, &it, spec, gcost, j0)?;
                 // The CSV: z0, T, W, R_u and u*, enough to recompute u* by hand.
-                let sensor_names: Vec<&str> = model
-                    .sensors
-                    .iter()
-                    .map(|s| model.plant.outputs()[s.output].name.as_str())
-                    .collect();
+                let sensor_names: Vec<&str> =
+                    model.sensors.iter().map(|s| s.name.as_str()).collect();
                 for (i, sn) in sensor_names.iter().enumerate() {
                     table
                         .rows
@@ -488,7 +504,8 @@ pub(crate) fn harmonic_control(
                     set_rotor_speed(built, omega_rotor).map_err(obj)?;
                     let result = (|| -> Result<RobustRecord, RunError> {
                         let refs = built.refs(&c.members);
-                        let b2 = blocks(model, &acts, &case.l, &refs, &w, om2)
+                        let lm2 = sensor_matrix(built, om2)?;
+                        let b2 = blocks(model, &acts, &case.l, &refs, (&w, lm2.as_ref()), om2)
                             .map_err(|e| loop_err(a, e))?;
                         let index2 = index_at(built, om2)?;
                         let w2 = sensor_weight_diagonal(model, om2);
@@ -548,8 +565,8 @@ pub(crate) fn harmonic_control(
                 .map(|(s, (n0, zi))| {
                     let (nominal, with) = (n0.norm(), zi.norm());
                     SensorRecord {
-                        channel: model.plant.outputs()[s.output].name.clone(),
-                        axis: model.output_axes[s.output].clone(),
+                        channel: s.name.clone(),
+                        axis: s.axis.clone(),
                         nominal,
                         with_devices: with,
                         ratio: (nominal > 0.0).then(|| with / nominal),

@@ -82,8 +82,8 @@ pub(crate) fn harmonic(
     frf: &FrequencyResponse,
     built: &Built,
 ) -> Result<(Vec<HarmonicRecord>, CsvTable), RunError> {
-    let plant = &model.plant;
-    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let map = SensorMap::new(model);
+    let sensor_rows: Vec<usize> = map.rows().to_vec();
     let (base, sets) = configs(model, a);
     let stab_omega = model.rotor.blades as f64 * model.rotor.omega_rad_s;
     let base_loop =
@@ -130,10 +130,12 @@ pub(crate) fn harmonic(
     let mut records = Vec::new();
     for &lci in &a.load_cases {
         let lc = &model.load_cases[lci];
-        let w = load_vector(lc, plant.n_inputs());
+        let w = load_vector(lc, model.plant.n_inputs());
+        let dev = |i: usize| built.lti(i);
         let (z0, _) = base_loop
             .response(model, &built.refs(&base.members), &w, lc.omega_rad_s)
             .map_err(|e| loop_err(a, e))?;
+        let z0 = map.phasors(model, a, dev, lc.omega_rad_s, &z0)?;
         let w_sensors = sensor_weights_at(model, lc.omega_rad_s, a)?;
         let freq_hz = lc.omega_rad_s / (2.0 * PI);
         let mut cases: Vec<(&Config, Vec<c64>, &Verdict, Option<HarmonicBalance>)> = Vec::new();
@@ -144,24 +146,27 @@ pub(crate) fn harmonic(
             if let Some(pdi) = c.periodic {
                 let (z, hb) =
                     periodic_response(model, a, frf, built, l, c, pdi, &w, lc.omega_rad_s)?;
+                let z = map.phasors(model, a, dev, lc.omega_rad_s, &z)?;
                 cases.push((c, z, verdict, Some(hb)));
             } else {
                 let (z, _) = l
                     .response(model, &built.refs(&c.members), &w, lc.omega_rad_s)
                     .map_err(|e| loop_err(a, e))?;
+                let z = map.phasors(model, a, dev, lc.omega_rad_s, &z)?;
                 cases.push((c, z, verdict, None));
             }
         }
         for (c, z, verdict, balance) in cases {
             let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z)?;
-            let sensors: Vec<SensorRecord> = sensor_rows
+            let sensors: Vec<SensorRecord> = model
+                .sensors
                 .iter()
                 .zip(z0.iter().zip(&z))
-                .map(|(&o, (n0, zi))| {
+                .map(|(s, (n0, zi))| {
                     let (nominal, with) = (n0.norm(), zi.norm());
                     SensorRecord {
-                        channel: plant.outputs()[o].name.clone(),
-                        axis: model.output_axes[o].clone(),
+                        channel: s.name.clone(),
+                        axis: s.axis.clone(),
                         nominal,
                         with_devices: with,
                         ratio: (nominal > 0.0).then(|| with / nominal),
@@ -225,7 +230,8 @@ pub(crate) fn harmonic(
 /// The response at the sensors of a configuration whose set holds the periodic device `pdi`:
 /// the frequency-response members are closed as K(ν) at every harmonic ν = ω + 2nΩ, the
 /// periodic device by harmonic balance on that loop (`rotorvib_devices::harmonic_response`).
-/// `l` measures the sensors, then the periodic device's terminals.
+/// `l` measures the sensors' rows ([`SensorMap::rows`]), then the periodic device's terminals;
+/// the phasors returned are those of the rows.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn periodic_response(
     model: &Model,
@@ -241,7 +247,7 @@ pub(crate) fn periodic_response(
     use rotorvib_devices::{HarmonicConfig, PlantBlocks, ZeroHarmonicPolicy, harmonic_response};
     let dev = built.periodic[pdi].as_deref().expect("a periodic device");
     let refs = built.refs(&c.members);
-    let nz = model.sensors.len();
+    let nz = SensorMap::new(model).rows().len();
     let ties = &model.devices[pdi].recipe.ties;
     let nt = ties.len();
     let m = model.plant.n_inputs();

@@ -53,7 +53,8 @@ pub(crate) fn parameter_study(
         analysis: a.name.clone(),
         source: Box::new(source),
     };
-    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let map = SensorMap::new(model);
+    let sensor_rows: Vec<usize> = map.rows().to_vec();
     let nz = sensor_rows.len();
     let m = model.plant.n_inputs();
     let (base, sets) = configs(model, a);
@@ -103,10 +104,11 @@ pub(crate) fn parameter_study(
                     om,
                 )
                 .map_err(|e| loop_err(a, e))?;
+                let z = map.phasors(model, a, |i| built.lti(i), om, &z[0])?;
                 if ci == 0 {
-                    z0 = z[0].clone();
+                    z0 = z.clone();
                 }
-                let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z[0])?;
+                let value = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z)?;
                 let (j, j0, pi) = (value.j, value.j0, value.pi_percent);
                 let label = if c.label.is_empty() {
                     "nominal".to_string()

@@ -44,7 +44,8 @@ pub(crate) fn rpm(
     halfwidth: f64,
     samples: usize,
 ) -> Result<(Vec<RpmRecord>, CsvTable), RunError> {
-    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let map = SensorMap::new(model);
+    let sensor_rows: Vec<usize> = map.rows().to_vec();
     let (base, sets) = configs(model, a);
     let omega0 = model.rotor.omega_rad_s;
     let mut records = Vec::new();
@@ -97,6 +98,7 @@ pub(crate) fn rpm(
             let (z0, _) = base_loop
                 .response(model, &built.refs(&base.members), &w, om)
                 .map_err(|e| loop_err(a, e))?;
+            let z0 = map.phasors(model, a, |i| built.lti(i), om, &z0)?;
             let w_sensors = sensor_weights_at(model, om, a)?;
             let mut push = |label: String, v: IndexValue| {
                 table.rows.push(vec![
@@ -126,6 +128,7 @@ pub(crate) fn rpm(
                 let (z, _) = l
                     .response(model, &built.refs(&c.members), &w, om)
                     .map_err(|e| loop_err(a, e))?;
+                let z = map.phasors(model, a, |i| built.lti(i), om, &z)?;
                 let v = index_of(model, a, built, &c.treatments, &w_sensors, &z0, &z)?;
                 push(c.label.join("+"), v);
             }

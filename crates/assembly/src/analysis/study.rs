@@ -461,6 +461,7 @@ impl StudyPlan {
                     kind: AnalysisKind::Harmonic,
                     load_cases: self.wrapped.load_cases.clone(),
                     device_sets: vec![t.set],
+                    sensors: None,
                 }
             }
             _ => self.wrapped.clone(),

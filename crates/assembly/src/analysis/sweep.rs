@@ -337,7 +337,14 @@ pub(crate) fn validate(
         );
     }
     let outputs: Vec<usize> = match &a.outputs {
-        None => sensors.iter().map(|s| s.output).collect(),
+        // Body-part sensors are recorded with every device's internal outputs.
+        None => sensors
+            .iter()
+            .filter_map(|s| match s.channel {
+                crate::model::SensorChannel::Plant(o) => Some(o),
+                crate::model::SensorChannel::Internal { .. } => None,
+            })
+            .collect(),
         Some(list) => list
             .iter()
             .filter_map(|o| {

@@ -97,7 +97,8 @@ pub(crate) fn tune(
     members.extend(&set.members);
     let layout = crate::loops::Layout::new(model, &members);
     let m = model.plant.n_inputs();
-    let sensor_rows: Vec<usize> = model.sensors.iter().map(|s| s.output).collect();
+    let map = SensorMap::new(model);
+    let sensor_rows: Vec<usize> = map.rows().to_vec();
     let partition = LoopPartition {
         z_outputs: sensor_rows.clone(),
         y_outputs: layout.y_outputs.clone(),
@@ -199,6 +200,36 @@ pub(crate) fn tune(
             force_columns: tu.clone(),
         });
     }
+    // Body-part sensors: the cached blocks' performance rows become the sensors, L(ω) G_zw and
+    // L(ω) G_zu (the fixtures, whose internal motion L holds, are never tuned).
+    let plant = if map.is_identity() {
+        plant
+    } else {
+        let dev = |di: usize| -> &dyn rotorvib_devices::Device {
+            let k = layout
+                .terminals
+                .iter()
+                .position(|(i, _, _)| *i == di)
+                .expect("fixtures are in the loop");
+            devices[k].device.as_ref()
+        };
+        let mut mapped = Vec::with_capacity(plant.blocks().len());
+        for (b, &om) in plant.blocks().iter().zip(plant.omegas_rad_s()) {
+            let l = map.matrix(model, a, dev, om)?;
+            mapped.push(rotorvib_ss::LoopBlocks {
+                gzw: &l * &b.gzw,
+                gzu: &l * &b.gzu,
+                gyw: b.gyw.clone(),
+                gyu: b.gyu.clone(),
+            });
+        }
+        PlantBlocks::from_blocks(
+            plant.omegas_rad_s().to_vec(),
+            mapped,
+            plant.terminals().to_vec(),
+        )
+        .map_err(terr)?
+    };
     let variables = t
         .variables
         .iter()

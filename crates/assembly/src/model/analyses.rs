@@ -147,8 +147,72 @@ pub(crate) fn validate_analyses(
                 kind,
                 load_cases,
                 device_sets,
+                sensors: None,
             });
         }
     }
     out
+}
+
+/// The kinds that weigh sensors in J and may have sensors of their own.
+const OWN_SENSOR_KINDS: &[&str] = &[
+    "harmonic",
+    "tune",
+    "robust-tune",
+    "rpm",
+    "parameter",
+    "harmonic_control",
+];
+
+/// An analysis's own `sensors` (a body-part objective beside the floor's, say), validated as
+/// `[[sensors]]` entries; refused on the kinds that do not weigh sensors and on an analysis a
+/// study wraps (its samples use the scenario's sensors).
+pub(crate) fn validate_analysis_sensors(
+    spec: &ScenarioSpec,
+    mut analyses: Vec<Analysis>,
+    plant: &PlantChannels,
+    axes: &[String],
+    devices: &[ScenarioDevice],
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<Analysis> {
+    for a in &spec.analyses {
+        let a = a.get_ref();
+        let Some(list) = &a.sensors else { continue };
+        let name = a.name.get_ref();
+        let kind = a.kind.get_ref();
+        if !OWN_SENSOR_KINDS.contains(&kind.as_str()) {
+            d.at(
+                &a.kind.span(),
+                format!(
+                    "analysis '{name}': sensors belong to the kinds that weigh sensors in J ({}), not to {kind}",
+                    OWN_SENSOR_KINDS.join(", ")
+                ),
+            );
+            continue;
+        }
+        if let Some(study) = spec.analyses.iter().map(|s| s.get_ref()).find(|s| {
+            s.kind.get_ref() == "study" && s.analysis.as_ref().is_some_and(|w| w.get_ref() == name)
+        }) {
+            d.at(
+                &a.kind.span(),
+                format!(
+                    "analysis '{name}': study '{}' runs it on the scenario's sensors; give it no sensors of its own",
+                    study.name.get_ref()
+                ),
+            );
+        }
+        if list.is_empty() {
+            d.at(
+                &a.kind.span(),
+                format!("analysis '{name}': sensors is empty; omit it to use the scenario's"),
+            );
+            continue;
+        }
+        let own = validate_sensor_list(spec, list, plant, axes, devices, rotor, d);
+        if let Some(x) = analyses.iter_mut().find(|x| &x.name == name) {
+            x.sensors = Some(own);
+        }
+    }
+    analyses
 }

@@ -112,6 +112,34 @@ pub(crate) fn validate_sensors(
     spec: &ScenarioSpec,
     plant: &PlantChannels,
     axes: &[String],
+    devices: &[ScenarioDevice],
+    rotor: Option<Rotor>,
+    d: &mut Diagnostics,
+) -> Vec<Sensor> {
+    let mut out = validate_sensor_list(spec, &spec.sensors, plant, axes, devices, rotor, d);
+    if spec.sensors.is_empty() {
+        // Every output is a sensor with weight 1.
+        out = (0..plant.outputs.len())
+            .map(|i| Sensor {
+                channel: SensorChannel::Plant(i),
+                name: plant.outputs[i].name.clone(),
+                axis: axes.get(i).cloned().unwrap_or_default(),
+                weight: 1.0,
+                iso_weighting: None,
+            })
+            .collect();
+    }
+    out
+}
+
+/// The sensors of one list (`[[sensors]]`, or an analysis's own `sensors`), each validated.
+pub(crate) fn validate_sensor_list(
+    spec: &ScenarioSpec,
+    list: &[Spanned<crate::schema::SensorSpec>],
+    plant: &PlantChannels,
+    axes: &[String],
+    devices: &[ScenarioDevice],
+    rotor: Option<Rotor>,
     d: &mut Diagnostics,
 ) -> Vec<Sensor> {
     // The objective's default weighting of acceleration sensors.
@@ -126,7 +154,7 @@ pub(crate) fn validate_sensors(
     .unwrap_or(false);
     let mut out = Vec::new();
     let mut seen = HashSet::new();
-    for s in &spec.sensors {
+    for s in list {
         let s = s.get_ref();
         let ch = s.channel.get_ref();
         if !seen.insert(ch.clone()) {
@@ -146,11 +174,24 @@ pub(crate) fn validate_sensors(
             Some(w) => *w.get_ref(),
             None => 1.0,
         };
-        let Some(i) = plant.output(ch) else {
-            d.at(&s.channel.span(), format!("no plant output named '{ch}'"));
-            continue;
+        let (channel, quantity, axis) = match plant.output(ch) {
+            Some(i) => (
+                SensorChannel::Plant(i),
+                plant.outputs[i].quantity,
+                axes.get(i).cloned().unwrap_or_default(),
+            ),
+            None => {
+                match internal_sensor(spec, ch, devices, rotor, axes) {
+                    Ok(Some((c, axis))) => (c, Quantity::Acceleration, axis),
+                    // Its device failed its own validation, reported there.
+                    Ok(None) => continue,
+                    Err(message) => {
+                        d.at(&s.channel.span(), message);
+                        continue;
+                    }
+                }
+            }
         };
-        let quantity = plant.outputs[i].quantity;
         let iso_weighting = match &s.iso_weighting {
             Some(v) => {
                 let name = v.get_ref();
@@ -188,32 +229,95 @@ pub(crate) fn validate_sensors(
                 }
                 w
             }
-            None if seated && quantity == Quantity::Acceleration => {
-                match axes.get(i).map(String::as_str).unwrap_or("") {
-                    "z" => Some(Iso2631Weighting::Wk),
-                    "x" | "y" => Some(Iso2631Weighting::Wd),
-                    _ => None,
-                }
-            }
+            None if seated && quantity == Quantity::Acceleration => match axis.as_str() {
+                "z" => Some(Iso2631Weighting::Wk),
+                "x" | "y" => Some(Iso2631Weighting::Wd),
+                _ => None,
+            },
             None => None,
         };
         out.push(Sensor {
-            output: i,
+            channel,
+            name: ch.clone(),
+            axis,
             weight,
             iso_weighting,
         });
     }
-    if spec.sensors.is_empty() {
-        // Every output is a sensor with weight 1.
-        out = (0..plant.outputs.len())
-            .map(|i| Sensor {
-                output: i,
-                weight: 1.0,
-                iso_weighting: None,
-            })
-            .collect();
-    }
     out
+}
+
+/// A sensor that is no plant output: a fixture's internal acceleration `device.part.az` (an
+/// occupant's body part), with the axis of the device's first terminal. `Ok(None)` when the
+/// device exists but failed its own validation (reported there); `Err` says what is wrong.
+fn internal_sensor(
+    spec: &ScenarioSpec,
+    ch: &str,
+    devices: &[ScenarioDevice],
+    rotor: Option<Rotor>,
+    axes: &[String],
+) -> Result<Option<(SensorChannel, String)>, String> {
+    let unknown = || {
+        format!(
+            "no plant output named '{ch}' (a sensor is a plant output or a fixture's body part, `device.part.az`)"
+        )
+    };
+    let Some((dev, rest)) = ch.split_once('.') else {
+        return Err(unknown());
+    };
+    let Some(di) = devices.iter().position(|x| x.recipe.name == dev) else {
+        if spec
+            .devices
+            .iter()
+            .any(|x| x.get_ref().name.get_ref() == dev)
+        {
+            return Ok(None);
+        }
+        return Err(unknown());
+    };
+    let sd = &devices[di];
+    if sd.role != Role::Fixture {
+        return Err(format!(
+            "sensor '{ch}': device '{dev}' is a treatment, absent from the baseline that J₀ measures; only a fixture's (an occupant's) internal outputs can be sensors"
+        ));
+    }
+    if sd.periodic {
+        return Err(format!(
+            "sensor '{ch}': device '{dev}' is periodic; its internal motion is not a single phasor"
+        ));
+    }
+    let Some(rotor) = rotor else {
+        return Ok(None);
+    };
+    let built = sd
+        .recipe
+        .build(rotor.omega_rad_s)
+        .map_err(|e| format!("sensor '{ch}': device '{dev}': {e}"))?;
+    let parts = built.internal_outputs();
+    let Some(part_name) = rest.strip_suffix(".az") else {
+        return Err(format!(
+            "sensor '{ch}': a body part is measured as an acceleration, `{dev}.<part>.az` with <part> one of {}",
+            parts.join(", ")
+        ));
+    };
+    let Some(part) = parts.iter().position(|p| p == part_name) else {
+        return Err(format!(
+            "sensor '{ch}': device '{dev}' has no internal output '{part_name}' (it has {})",
+            if parts.is_empty() {
+                "none".to_string()
+            } else {
+                parts.join(", ")
+            }
+        ));
+    };
+    let axis = sd
+        .recipe
+        .ties
+        .first()
+        .and_then(|t| axes.get(t.0))
+        .cloned()
+        .unwrap_or_default();
+    Ok(Some((SensorChannel::Internal { device: di, part }, axis)))
 }
 
 pub(crate) fn validate_parameter_costs(

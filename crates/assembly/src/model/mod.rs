@@ -83,11 +83,32 @@ pub struct LoadCase {
     pub forces: Vec<(usize, c64)>,
 }
 
+/// What a performance sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorChannel {
+    /// A plant output (its index).
+    Plant(usize),
+    /// The acceleration of an internal DOF of a fixture device (an occupant's body part,
+    /// `pilot.head.az`): `device` indexes [`Model::devices`], `part` the device's
+    /// `internal_outputs()`. It follows from the device's terminal motion at ω (see
+    /// docs/objective.md), so it exists in every configuration, the baseline included.
+    Internal {
+        /// Index into [`Model::devices`] (a fixture).
+        device: usize,
+        /// Index into the device's internal outputs.
+        part: usize,
+    },
+}
+
 /// A performance sensor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensor {
-    /// Output index in the plant.
-    pub output: usize,
+    /// What it measures.
+    pub channel: SensorChannel,
+    /// Full channel name (`ckpt1.az`, `pilot.head.az`).
+    pub name: String,
+    /// Its direction (x, y, z or a named direction; a body part takes its seat terminal's).
+    pub axis: String,
     /// Weight in J = Σ wᵢ|zᵢ|².
     pub weight: f64,
     /// ISO 2631-1 frequency weighting hᵢ(ω) of the sensor: J sums wᵢ|hᵢ(ω) zᵢ|².
@@ -119,6 +140,8 @@ pub struct Analysis {
     pub load_cases: Vec<usize>,
     /// Device set indices it compares with the nominal plant.
     pub device_sets: Vec<usize>,
+    /// Its own performance sensors, in place of [`Model::sensors`] (`None`: the scenario's).
+    pub sensors: Option<Vec<Sensor>>,
 }
 
 /// A device of the scenario: its recipe and its role.
@@ -238,8 +261,8 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         &mut d,
     );
     let load_cases = validate_loads(&spec, &built.channels, rotor, &mut d);
-    let sensors = validate_sensors(&spec, &built.channels, &built.axes, &mut d);
     let devices = validate_devices(&spec, &built.channels, rotor, &mut d);
+    let sensors = validate_sensors(&spec, &built.channels, &built.axes, &devices, rotor, &mut d);
     let device_sets = validate_device_sets(&spec, &devices, &mut d);
     let actuators = validate_actuators(&spec, &built.channels, &mut d);
     let parameter_costs = validate_parameter_costs(&spec, &devices, &mut d);
@@ -252,6 +275,15 @@ pub fn load_scenario(file: &Path, text: &str) -> Result<Model, ScenarioError> {
         &device_sets,
         &devices,
         &actuators,
+        &mut d,
+    );
+    let analyses = validate_analysis_sensors(
+        &spec,
+        analyses,
+        &built.channels,
+        &built.axes,
+        &devices,
+        rotor,
         &mut d,
     );
     names::check_output_collisions(&spec, &analyses, &load_cases, &mut d);

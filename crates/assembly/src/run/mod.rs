@@ -355,6 +355,11 @@ pub fn run_with_studies(
             study: None,
             control: None,
         };
+        // An analysis with sensors of its own weighs them in place of the scenario's.
+        let scenario_sensors = a
+            .sensors
+            .as_ref()
+            .map(|own| std::mem::replace(&mut model.sensors, own.clone()));
         let table = run_kind(
             &mut RunCx {
                 model,
@@ -372,6 +377,9 @@ pub fn run_with_studies(
             progress(Progress::Step { n: 1 });
         }
         if runner.studies_only && !is_study {
+            if let Some(s) = scenario_sensors {
+                model.sensors = s;
+            }
             continue;
         }
         report::items_for(model, index, &summary, &model.report, &mut out.report);
@@ -379,6 +387,9 @@ pub fn run_with_studies(
             && t.robust.is_some()
         {
             robust_at_nominal(model, a, t.set, &frf, &built, &mut out.report)?;
+        }
+        if let Some(s) = scenario_sensors {
+            model.sensors = s;
         }
         out.summary.analyses.push(summary);
         out.tables.push((table_name, table));
@@ -401,6 +412,7 @@ fn robust_at_nominal(
         kind: AnalysisKind::Harmonic,
         load_cases: a.load_cases.clone(),
         device_sets: vec![set],
+        sensors: a.sensors.clone(),
     };
     let (records, _) = harmonic(model, &at_nominal, frf, built)?;
     for r in records.iter().filter(|r| r.pi_percent > 0.0) {

@@ -257,7 +257,22 @@ pub(crate) fn items_for(
 ) {
     let a = &model.analyses[index];
     let output = |channel: &str| model.plant.outputs().iter().find(|c| c.name == channel);
-    let quantity = |channel: &str| output(channel).map_or(Quantity::Signal, |c| c.quantity);
+    // A body-part sensor (`pilot.head.az`) is no plant output: an acceleration.
+    let body_part = |channel: &str| {
+        model.sensors.iter().any(|s| {
+            s.name == channel && matches!(s.channel, crate::model::SensorChannel::Internal { .. })
+        })
+    };
+    let quantity = |channel: &str| {
+        output(channel).map_or(
+            if body_part(channel) {
+                Quantity::Acceleration
+            } else {
+                Quantity::Signal
+            },
+            |c| c.quantity,
+        )
+    };
     if let Some(records) = &s.records {
         let set_names: Vec<String> = a
             .device_sets
