@@ -290,6 +290,18 @@ fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
     let o = bin().args(&args).current_dir(repo()).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
+    // The kernel line: the chosen kernel, its check, the count of channels without a response.
+    let path_of = |t: &str| {
+        t.lines()
+            .find(|l| l.starts_with("path: "))
+            .map(String::from)
+    };
+    let shown = path_of(&text[text.find("$ rotorvib frf ").unwrap()..]);
+    assert!(
+        shown.is_some(),
+        "docs/cli.md shows the path line of the frf run"
+    );
+    assert_eq!(shown, path_of(&stdout), "docs/cli.md frf path line");
     for row in &rows {
         let fresh: Vec<&str> = stdout
             .lines()

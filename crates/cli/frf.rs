@@ -58,6 +58,12 @@ pub struct FrfArgs {
     /// Worker threads for the sweep (default: all cores).
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Threads of the preparation's eigendecomposition or Hessenberg reduction, at most
+    /// --threads (default 1, so that the numbers never depend on the machine; 0: as many as
+    /// --threads). More shortens the preparation of a large plant on an idle machine and may
+    /// change the last bits of the results.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    prepare_threads: usize,
     /// Kernel: auto, modal, eigen, block-diagonal, hessenberg or dense-lu.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     path: String,
@@ -267,6 +273,7 @@ fn describe_ss_error(e: SsError, args: &FrfArgs) -> anyhow::Error {
 
 /// Runs the command.
 pub fn run(args: &FrfArgs) -> Result<()> {
+    let t_start = Instant::now();
     // Everything is read and checked before anything is written.
     let path_choice = if args.path == "auto" {
         FrfOptions::auto()
@@ -324,14 +331,23 @@ pub fn run(args: &FrfArgs) -> Result<()> {
     let threads = crate::output::threads(args.threads)?;
     rotorvib_ss::check_frequency_points(omegas.len(), sys.n_outputs(), sys.n_inputs())
         .map_err(|e| anyhow!("{} frequencies: {e}", omegas.len()))?;
-    let t0 = Instant::now();
-    let frf = FrequencyResponse::prepare(&sys, &path_choice.with_band(&omegas))?;
-    let t_prep = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("cannot start the thread pool")?;
+    let t_read = t_start.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    // The preparation's reductions run on the sweep's pool, on as many threads as asked.
+    let prepare_threads = match args.prepare_threads {
+        0 => threads,
+        k => k.min(threads),
+    };
+    let opts = path_choice
+        .with_band(&omegas)
+        .with_prepare_threads(prepare_threads);
+    let frf = pool.install(|| FrequencyResponse::prepare(&sys, &opts))?;
+    let t_prep = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
     let par = if threads == 1 {
         Parallelism::Sequential
     } else {
@@ -347,7 +363,13 @@ pub fn run(args: &FrfArgs) -> Result<()> {
         pool.install(|| write_csv(&args.out, &sys, &grid))?;
     }
     let t_write = t2.elapsed().as_secs_f64();
-    let mut s = report(&sys, &frf, &grid, t_prep, t_sweep, threads, &args.out);
+    let times = Times {
+        read: t_read,
+        prepare: t_prep,
+        sweep: t_sweep,
+        threads,
+    };
+    let mut s = report(&sys, &frf, &grid, &times, &args.out);
     out!(s, "time: writing {:.3} ms", t_write * 1e3);
     if npy {
         out!(s, "wrote {}", omega_path(&args.out).display());
@@ -424,13 +446,19 @@ fn write_csv(path: &Path, sys: &StateSpace, grid: &FrfGrid) -> Result<()> {
     file.commit()
 }
 
+/// Wall times of the command's phases, s.
+struct Times {
+    read: f64,
+    prepare: f64,
+    sweep: f64,
+    threads: usize,
+}
+
 fn report(
     sys: &StateSpace,
     frf: &FrequencyResponse,
     grid: &FrfGrid,
-    t_prep: f64,
-    t_sweep: f64,
-    threads: usize,
+    t: &Times,
     out: &Path,
 ) -> String {
     let mut s = String::new();
@@ -443,7 +471,11 @@ fn report(
         sys.n_outputs(),
         grid.omegas_rad_s().len()
     );
-    out!(s, "path: {}", path_line(rep));
+    out!(
+        s,
+        "path: {}",
+        path_line(rep, sys.n_outputs() * sys.n_inputs())
+    );
     for c in &rep.refused {
         out!(s, "  refused {}: {}", c.path.name(), check_line(c));
     }
@@ -452,11 +484,21 @@ fn report(
     }
     out!(
         s,
-        "time: preparation {:.3} ms, sweep {:.3} ms on {threads} thread{}",
-        t_prep * 1e3,
-        t_sweep * 1e3,
-        if threads == 1 { "" } else { "s" }
+        "time: preparation {:.3} ms, sweep {:.3} ms on {} thread{}; reading {:.3} ms",
+        t.prepare * 1e3,
+        t.sweep * 1e3,
+        t.threads,
+        if t.threads == 1 { "" } else { "s" },
+        t.read * 1e3
     );
+    let stages: Vec<String> = rep
+        .stages
+        .iter()
+        .map(|(name, secs)| format!("{name} {:.3} ms", secs * 1e3))
+        .collect();
+    if !stages.is_empty() {
+        out!(s, "  preparation: {}", stages.join(", "));
+    }
     out!(s, "");
     out!(
         s,
@@ -498,8 +540,9 @@ fn report(
     s
 }
 
-/// `eigen, check error 3.1e-12 of the channel peak (tolerance 1e-9) at 9 frequencies …`.
-fn path_line(rep: &rotorvib_ss::PrepReport) -> String {
+/// `eigen, check error 3.1e-12 of the channel peak (tolerance 1e-9) at 9 frequencies …; 0 of
+/// 180 channels have no path from their input: exact D; …` (`channels` = p·m).
+fn path_line(rep: &rotorvib_ss::PrepReport, channels: usize) -> String {
     let mut line = rep.path.name().to_string();
     match &rep.check {
         Some(c) => {
@@ -508,6 +551,10 @@ fn path_line(rep: &rotorvib_ss::PrepReport) -> String {
         }
         None => line.push_str(", exact by construction (no check needed)"),
     }
+    line.push_str(&format!(
+        "; {} of {channels} channels have no path from their input: exact D",
+        rep.zero_channels
+    ));
     if let Some(k) = rep.cluster_size {
         line.push_str(&format!("; dense cluster of {k} states"));
     }

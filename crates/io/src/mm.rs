@@ -385,14 +385,23 @@ pub fn parse_matrix_market(text: &str, path: &Path) -> Result<MatrixMarket> {
                 },
             ));
         };
-        let fields: Vec<&str> = t.split_whitespace().collect();
-        if fields.len() != expected_fields {
+        // At most four fields are used; no allocation per entry (an exported A of n = 2000
+        // states is four million lines).
+        let mut fields = [""; 4];
+        let mut found = 0usize;
+        for f in t.split_whitespace() {
+            if let Some(slot) = fields.get_mut(found) {
+                *slot = f;
+            }
+            found += 1;
+        }
+        if found != expected_fields {
             return Err(lines.err(
                 ln,
                 ParseErrorKind::FieldCount {
                     what: field_desc,
                     expected: expected_fields,
-                    found: fields.len(),
+                    found,
                 },
             ));
         }
@@ -477,6 +486,7 @@ pub fn parse_matrix_market(text: &str, path: &Path) -> Result<MatrixMarket> {
         SparseMatrix::Complex(t)
     } else {
         let mut t = Triplets::<f64>::new(nrows, ncols);
+        t.entries.reserve(raw.len());
         for (i, j, v, _) in raw {
             if !keep_zeros && v.to_bits() == 0 {
                 continue;

@@ -168,6 +168,8 @@ fn unconnected_parts_give_exact_zeros_on_every_kernel() {
             .map_or_else(FrfOptions::auto, FrfOptions::forced)
             .with_band(&w);
         let frf = FrequencyResponse::prepare(&sys, &opts).unwrap();
+        // The report counts exactly the channels the dense LU finds without a response.
+        assert_eq!(frf.report().zero_channels, zero.len(), "{path:?}");
         let g = frf.sweep(&w, Parallelism::Rayon).unwrap();
         for k in 0..w.len() {
             for &(i, j) in &zero {
@@ -178,5 +180,55 @@ fn unconnected_parts_give_exact_zeros_on_every_kernel() {
                 assert_eq!(single[(i, j)], c64::new(sys.d()[(i, j)], 0.0), "{path:?}");
             }
         }
+    }
+}
+
+/// The preparation's reductions on two threads of a pool give the same kernel and a response
+/// within the promised accuracy of the one-thread preparation and of the dense reference; the
+/// stages it reports account for its time.
+#[test]
+fn a_two_thread_preparation_keeps_the_accuracy_and_reports_its_stages() {
+    let (_, sys) = kinds(240).swap_remove(0);
+    let w = log_grid(0.5, 150.0, 12);
+    let opts = FrfOptions::auto().with_band(&w);
+    let one = FrequencyResponse::prepare(&sys, &opts).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let two = pool
+        .install(|| FrequencyResponse::prepare(&sys, &opts.with_prepare_threads(0)))
+        .unwrap();
+    assert_eq!(one.path(), two.path());
+    let (g1, g2) = (
+        one.sweep(&w, Parallelism::Sequential).unwrap(),
+        two.sweep(&w, Parallelism::Sequential).unwrap(),
+    );
+    let refs: Vec<Mat<c64>> = w.iter().map(|&om| reference(&sys, om)).collect();
+    let (p, m) = (sys.n_outputs(), sys.n_inputs());
+    for i in 0..p {
+        for j in 0..m {
+            let peak = refs.iter().map(|r| r[(i, j)].norm()).fold(0.0, f64::max);
+            for (k, r) in refs.iter().enumerate() {
+                for g in [&g1, &g2] {
+                    let e = (g.get(k, i, j) - r[(i, j)]).norm() / peak;
+                    assert!(e < 1e-8, "channel ({i}, {j}) at {k}: {e:.2e}");
+                }
+            }
+        }
+    }
+    for frf in [&one, &two] {
+        let rep = frf.report();
+        let names: Vec<&str> = rep.stages.iter().map(|s| s.0).collect();
+        assert!(
+            names.contains(&"eigendecomposition") && names.contains(&"check"),
+            "{names:?}"
+        );
+        let sum: f64 = rep.stages.iter().map(|s| s.1).sum();
+        assert!(
+            sum <= rep.seconds * (1.0 + 1e-9) && sum >= 0.5 * rep.seconds,
+            "{sum} of {}",
+            rep.seconds
+        );
     }
 }

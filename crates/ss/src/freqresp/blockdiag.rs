@@ -39,10 +39,11 @@ const MAX_CLUSTER: usize = 64;
 /// conditioned, or when the decoupling residual `(T⁻¹ A S)_{top}` is not negligible.
 ///
 /// `evd` is the real eigendecomposition of `sys.a()` with both eigenvector matrices; it is
-/// computed here when it lacks the left ones.
+/// computed here (with parallelism `par`) when it lacks the left ones.
 pub(super) fn block_diagonal(
     sys: &StateSpace,
     evd: &RealEvd,
+    par: Par,
 ) -> Result<Result<BlockDiagonal, String>, SsError> {
     let a = sys.a().as_ref();
     let n = a.nrows();
@@ -50,7 +51,7 @@ pub(super) fn block_diagonal(
     let evd = if evd.right.is_some() && evd.left.is_some() {
         evd
     } else {
-        own = real_evd(a, true, true)?;
+        own = real_evd(a, true, true, par)?;
         &own
     };
     let (re, im) = (&evd.re, &evd.im);

@@ -9,7 +9,7 @@ use faer::linalg::solvers::PartialPivLu;
 use faer::prelude::*;
 use faer::{Mat, MatRef, Par, c64};
 
-/// faer's real eigensolver on `a` (sequential): real and imaginary parts of the eigenvalues and,
+/// faer's real eigensolver on `a` with parallelism `par`: real and imaginary parts of the eigenvalues and,
 /// where asked, the right and left eigenvector matrices, packed `[v_r, v_i]` per conjugate pair.
 pub(super) struct RealEvd {
     pub(super) re: Vec<f64>,
@@ -18,7 +18,12 @@ pub(super) struct RealEvd {
     pub(super) left: Option<Mat<f64>>,
 }
 
-pub(super) fn real_evd(a: MatRef<'_, f64>, right: bool, left: bool) -> Result<RealEvd, SsError> {
+pub(super) fn real_evd(
+    a: MatRef<'_, f64>,
+    right: bool,
+    left: bool,
+    par: Par,
+) -> Result<RealEvd, SsError> {
     use faer::linalg::evd::ComputeEigenvectors as Want;
     let n = a.nrows();
     if n != a.ncols() {
@@ -34,7 +39,6 @@ pub(super) fn real_evd(a: MatRef<'_, f64>, right: bool, left: bool) -> Result<Re
     let mut s_re = faer::diag::Diag::<f64>::zeros(n);
     let mut s_im = faer::diag::Diag::<f64>::zeros(n);
     if n > 0 {
-        let par = Par::Seq;
         let want = |w: bool| if w { Want::Yes } else { Want::No };
         let scratch = faer::linalg::evd::evd_scratch::<f64>(
             n,
@@ -64,9 +68,9 @@ pub(super) fn real_evd(a: MatRef<'_, f64>, right: bool, left: bool) -> Result<Re
     })
 }
 
-/// Eigenvalues only.
+/// Eigenvalues only (sequential).
 pub(crate) fn real_eigen_values(a: MatRef<'_, f64>) -> Result<Vec<c64>, SsError> {
-    let e = real_evd(a, false, false)?;
+    let e = real_evd(a, false, false, Par::Seq)?;
     Ok(e.re
         .iter()
         .zip(&e.im)

@@ -335,15 +335,14 @@ impl HessModel {
     }
 }
 
-/// Hessenberg reduction `A = Q H Qᵀ`; returns `(H, Q)`.
-pub(super) fn hessenberg(a: MatRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+/// Hessenberg reduction `A = Q H Qᵀ` with parallelism `par`; returns `(H, Q)`.
+pub(super) fn hessenberg(a: MatRef<'_, f64>, par: Par) -> (Mat<f64>, Mat<f64>) {
     let n = a.nrows();
     let mut h = a.to_owned();
     let mut q = Mat::<f64>::identity(n, n);
     if n < 3 {
         return (h, q);
     }
-    let par = Par::Seq;
     let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
     let hess_req = faer::linalg::evd::hessenberg::hessenberg_in_place_scratch::<f64>(
         n,

@@ -149,6 +149,12 @@ pub struct FrfOptions {
     /// Balance A by exact power-of-two scaling before the eigen, block-diagonal and Hessenberg
     /// kernels (recommended; the dense reference never balances).
     pub balance: bool,
+    /// Threads of the O(n³) reductions of the preparation (the eigendecomposition and the
+    /// Hessenberg reduction): 1 (the default) runs them on the calling thread, so that the
+    /// numbers never depend on the machine; 0 uses every thread of the current rayon pool, any
+    /// other count that many. More than one thread shortens the preparation of a large plant
+    /// (it dominates from n ≈ 400 on) and may change the last bits of the results.
+    pub prepare_threads: usize,
 }
 
 impl FrfOptions {
@@ -161,6 +167,24 @@ impl FrfOptions {
             check_band_rad_s: None,
             rigid_body_threshold_rad_s: 2.0 * std::f64::consts::PI * 0.01,
             balance: true,
+            prepare_threads: 1,
+        }
+    }
+
+    /// These options with `threads` for the reductions of the preparation (see
+    /// [`FrfOptions::prepare_threads`]).
+    pub fn with_prepare_threads(self, threads: usize) -> Self {
+        FrfOptions {
+            prepare_threads: threads,
+            ..self
+        }
+    }
+
+    /// The faer parallelism of the preparation's reductions.
+    fn eigen_parallelism(&self) -> faer::Par {
+        match self.prepare_threads {
+            1 => faer::Par::Seq,
+            k => faer::Par::rayon(k),
         }
     }
 
@@ -234,6 +258,34 @@ pub struct PrepReport {
     pub n_states: usize,
     /// Wall time of the preparation, s.
     pub seconds: f64,
+    /// Where that time went: each stage of the preparation in the order it ran, with its wall
+    /// time in s (for example `("eigendecomposition", 2.1)`).
+    pub stages: Vec<(&'static str, f64)>,
+    /// Number of input/output channels without a response (no chain of nonzero entries of `A`
+    /// from the input to the output), written exactly as `D`.
+    pub zero_channels: usize,
+}
+
+/// The stage clock of a preparation.
+struct Stages {
+    last: Instant,
+    laps: Vec<(&'static str, f64)>,
+}
+
+impl Stages {
+    fn new() -> Self {
+        Stages {
+            last: Instant::now(),
+            laps: Vec::new(),
+        }
+    }
+
+    /// Ends the stage `name` now.
+    fn lap(&mut self, name: &'static str) {
+        let now = Instant::now();
+        self.laps.push((name, (now - self.last).as_secs_f64()));
+        self.last = now;
+    }
 }
 
 /// How a sweep is run.
@@ -487,12 +539,17 @@ impl FrequencyResponse {
             refused: Vec::new(),
             n_states: n,
             seconds: 0.0,
+            stages: Vec::new(),
+            zero_channels: 0,
         };
+        let mut clock = Stages::new();
         let forced = match opts.path {
             PathChoice::Auto => None,
             PathChoice::Force(p) => Some(p),
         };
         let zeros = structural_zeros(sys.a().as_ref(), sys.b().as_ref(), sys.c().as_ref());
+        report.zero_channels = zeros.iter().filter(|&&z| z).count();
+        clock.lap("structure");
         let rigid = |l: c64| l.norm() < opts.rigid_body_threshold_rad_s;
         let make_poles = |v: Vec<c64>| -> Vec<Pole> {
             v.into_iter()
@@ -506,8 +563,10 @@ impl FrequencyResponse {
                     poles: Vec<Pole>,
                     d: Mat<f64>,
                     mut report: PrepReport,
+                    clock: Stages,
                     repair: Option<(Refiner, f64)>| {
             report.seconds = start.elapsed().as_secs_f64();
+            report.stages = clock.laps;
             FrequencyResponse {
                 n,
                 p,
@@ -532,7 +591,7 @@ impl FrequencyResponse {
                     l: sys.c().clone(),
                     r: sys.b().clone(),
                 });
-                return Ok(done(kernel, poles, sys.d().clone(), report, None));
+                return Ok(done(kernel, poles, sys.d().clone(), report, clock, None));
             } else if forced == Some(FrfPath::Modal) {
                 return Err(SsError::Incompatible {
                     reason: "the modal kernel needs a block-diagonal A (1x1 and 2x2 blocks)".into(),
@@ -549,6 +608,7 @@ impl FrequencyResponse {
         let sys = &balanced;
         let a = sys.a().as_ref();
         let d = sys.d().clone();
+        clock.lap("balancing");
         // Every other path needs the poles; the eigen path also needs the vectors.
         // The block-diagonal kernel needs the left eigenvectors too; they come from the same
         // Schur form for about a fifth of its cost. They are computed with the right ones when
@@ -559,7 +619,9 @@ impl FrequencyResponse {
             None => singular_hint(a),
             Some(_) => false,
         };
-        let evd = real_evd(a, true, want_left)?;
+        clock.lap("singularity test");
+        let evd = real_evd(a, true, want_left, opts.eigen_parallelism())?;
+        clock.lap("eigendecomposition");
         let (re, im) = (&evd.re, &evd.im);
         let u = evd.right.as_ref().expect("asked for");
         let eig: Vec<c64> = re.iter().zip(im).map(|(&r, &i)| c64::new(r, i)).collect();
@@ -605,6 +667,7 @@ impl FrequencyResponse {
         if want_eigen {
             let (bm, lu, kappa) = eigen_kernel(sys.b().as_ref(), sys.c().as_ref(), re, im, u);
             report.eigvec_condition = Some(kappa);
+            clock.lap("eigen kernel");
             if kappa.is_finite() || forced == Some(FrfPath::Eigen) {
                 let kernel = Kernel::Block(bm);
                 let refiner = Refiner {
@@ -613,10 +676,11 @@ impl FrequencyResponse {
                     basis: Basis::General { t: u.clone(), lu },
                 };
                 let v = run_check(FrfPath::Eigen, &kernel, &refiner, &d, &check_w, tol, &zeros);
+                clock.lap("check");
                 if forced == Some(FrfPath::Eigen) || v.check.excess <= tol {
                     report.path = FrfPath::Eigen;
                     report.check = Some(v.check);
-                    return Ok(done(kernel, poles, d, report, None));
+                    return Ok(done(kernel, poles, d, report, clock, None));
                 }
                 reasons.push(format!(
                     "eigen: check error {:.2e} of the channel peak at {:.4} Hz, {:.2e} beyond the \
@@ -635,7 +699,9 @@ impl FrequencyResponse {
         }
 
         if matches!(forced, None | Some(FrfPath::BlockDiagonal)) {
-            match block_diagonal(sys, &evd)? {
+            let form = block_diagonal(sys, &evd, opts.eigen_parallelism())?;
+            clock.lap("block-diagonal kernel");
+            match form {
                 Ok((bm, t, lu, kappa, k)) => {
                     let kernel = Kernel::Block(bm);
                     let refiner = Refiner {
@@ -652,6 +718,7 @@ impl FrequencyResponse {
                         tol,
                         &zeros,
                     );
+                    clock.lap("check");
                     let accept = |report: &mut PrepReport, check: AccuracyCheck| {
                         report.path = FrfPath::BlockDiagonal;
                         report.eigvec_condition = Some(kappa);
@@ -661,15 +728,23 @@ impl FrequencyResponse {
                     if v.check.excess <= tol {
                         accept(&mut report, v.check);
                         report.fallback_reason = (!reasons.is_empty()).then(|| reasons.join("; "));
-                        return Ok(done(kernel, poles, d, report, None));
+                        return Ok(done(kernel, poles, d, report, clock, None));
                     }
                     let (below, after) = plan_repair(&kernel, &refiner, &d, &v, &zeros);
+                    clock.lap("repair check");
                     v.check.repaired_below_rad_s = Some(below);
                     v.check.error_after_repair = Some(after);
                     if after <= tol || forced == Some(FrfPath::BlockDiagonal) {
                         accept(&mut report, v.check);
                         report.fallback_reason = (!reasons.is_empty()).then(|| reasons.join("; "));
-                        return Ok(done(kernel, poles, d, report, Some((refiner, below))));
+                        return Ok(done(
+                            kernel,
+                            poles,
+                            d,
+                            report,
+                            clock,
+                            Some((refiner, below)),
+                        ));
                     }
                     reasons.push(format!(
                         "block-diagonal: check error {:.2e} ({:.2e} beyond the rounding floor) at \
@@ -699,13 +774,14 @@ impl FrequencyResponse {
                 b: sys_in.b().clone(),
                 c: sys_in.c().clone(),
             });
-            return Ok(done(kernel, poles, sys_in.d().clone(), report, None));
+            return Ok(done(kernel, poles, sys_in.d().clone(), report, clock, None));
         }
 
-        let (h, q) = hessenberg(a);
+        let (h, q) = hessenberg(a, opts.eigen_parallelism());
         let qtb = mat_mul(q.as_ref().transpose(), sys.b().as_ref());
         let cq = mat_mul(sys.c().as_ref(), q.as_ref());
         let kernel = Kernel::Hess(HessModel::new(h.as_ref(), cq, qtb));
+        clock.lap("hessenberg kernel");
         let refiner = Refiner {
             a: sys.a().clone(),
             b: sys.b().clone(),
@@ -722,7 +798,8 @@ impl FrequencyResponse {
         );
         report.path = FrfPath::Hessenberg;
         report.check = Some(v.check);
-        Ok(done(kernel, poles, d, report, None))
+        clock.lap("check");
+        Ok(done(kernel, poles, d, report, clock, None))
     }
 
     /// What the preparation chose and measured.
