@@ -8,7 +8,9 @@
 //! are timed on 20 frequencies; divide by 20 for the per-frequency figure.
 //!
 //! Run: `cargo bench --bench frequency_response` (or `just bench`); a quick subset:
-//! `cargo bench --bench frequency_response -- 'n=400'`. docs/performance.md holds the table.
+//! `cargo bench --bench frequency_response -- 'n=400'`; the exported-model plants alone, short:
+//! `cargo bench --bench frequency_response -- --warm-up-time 1 --measurement-time 3 export/`
+//! (`ROTORVIB_BENCH_LARGE=1` adds n = 2000 and 4000). docs/performance.md holds the tables.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rotorvib_ss::synth::{
@@ -168,14 +170,22 @@ fn end_to_end(c: &mut Criterion) {
 
 /// Plants as real exports look (`synth::second_order` behind a basis of condition 10, and the
 /// free-free `synth::mck` in physical coordinates with mixed displacement and acceleration
-/// outputs), n = 100 … 4000: preparation with the accuracy check (automatic kernel, band
-/// 0.5–150 Hz), and the sweep of 1000 ω on that kernel. Filter with e.g. `export/.*n=1000`.
+/// outputs, D ≠ 0), n = 100, 400, 1000 (and 2000, 4000 with `ROTORVIB_BENCH_LARGE=1` in the
+/// environment: minutes per sample): preparation with the accuracy check (automatic kernel,
+/// band 0.5–150 Hz), and the sweep of 1000 ω on that kernel. Filter with e.g.
+/// `export/.*n=1000`.
 fn export_plants(c: &mut Criterion) {
     let pools = [pool(1), pool(2)];
     let mut g = c.benchmark_group("export");
     g.sample_size(10).measurement_time(Duration::from_secs(3));
     let w = grid(1000);
-    for n in [100, 400, 1000, 2000, 4000] {
+    let large = std::env::var_os("ROTORVIB_BENCH_LARGE").is_some_and(|v| v == "1");
+    let sizes: &[usize] = if large {
+        &[100, 400, 1000, 2000, 4000]
+    } else {
+        &[100, 400, 1000]
+    };
+    for &n in sizes {
         let plants = [
             (
                 "second-order",

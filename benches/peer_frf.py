@@ -15,6 +15,19 @@ threadpoolctl), and a release build (`cargo build --release`). Usage:
 
     python3 benches/peer_frf.py [--sizes 100,400,1000,2000] [--freqs 1000] [--repeat 3]
                                 [--out docs/performance-peer.md]
+
+The plants as real exports look (second-order blocks in displacement/velocity coordinates, the
+free-free M/C/K model with acceleration outputs, ...; `rotorvib_ss::synth` through the
+`synth_plant` example, `cargo build --release --bin rotorvib --example synth_plant`) are swept
+by the same peers through benches/peer_plants.py:
+
+    python3 benches/peer_frf.py --plants second-order,mck-free [--sizes 1000,2000] [--freqs 1000]
+                                [--repeat 2] [--peer-threads 1] [--peers control,numpy]
+
+and the whole peer table of docs/performance.md (both plant families, n = 100 ... 2000, 1000 and
+10 000 frequencies) in one command, about 40 minutes on a quiet 2-core machine:
+
+    env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE python3 benches/peer_frf.py --table --out FILE
 """
 import argparse
 import os
@@ -116,16 +129,56 @@ def read_csv(path, nf, p, m):
     return g
 
 
+def plants(kinds, sizes, freqs, repeat, peer_threads, peers, big_freqs_sizes, out):
+    """The plant kinds of `rotorvib_ss::synth` through benches/peer_plants.py (same directory)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import peer_plants
+
+    argv = ["--kinds", kinds, "--sizes", sizes, "--freqs", freqs, "--repeat", str(repeat),
+            "--peer-threads", peer_threads, "--peers", peers, "--big-freqs-sizes", big_freqs_sizes]
+    return peer_plants.main(argv + (["--out", out] if out else []))
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sizes", default="100,400,1000,2000")
+    ap.add_argument("--sizes", default=None, help="default 100,400,1000,2000 (1000,2000 with --plants)")
     ap.add_argument("--freqs", default="1000,10000")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default=None)
     ap.add_argument("--binary", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "rotorvib"))
+    ap.add_argument("--plants", default=None,
+                    help="plant kinds of rotorvib_ss::synth (second-order, second-order-acc, "
+                         "second-order-free, mck, mck-free), swept by benches/peer_plants.py")
+    ap.add_argument("--peer-threads", default="1", help="BLAS threads of the peers, with --plants")
+    ap.add_argument("--peers", default="control,numpy", help="with --plants: control, numpy or both")
+    ap.add_argument("--big-freqs-sizes", default="1000,2000",
+                    help="with --plants: the sizes at which --freqs above 1000 run")
+    ap.add_argument("--table", action="store_true",
+                    help="the whole peer table: this script's plants (n = 100 ... 2000, 1000 ω; "
+                         "10 000 ω at n = 1000), then second-order and mck-free at n = 1000 and "
+                         "2000, 1000 and 10 000 ω, peers on one BLAS thread, one sample each")
     args = ap.parse_args()
-    sizes = [int(s) for s in args.sizes.split(",")]
-    freq_counts = [int(s) for s in args.freqs.split(",")]
+    if args.table:
+        part = lambda tag: (args.out + "." + tag) if args.out else None
+        classic(args.binary, [100, 400, 1000, 2000], [1000, 10000], args.repeat, part("structural"))
+        plants("second-order,mck-free", "1000,2000", "1000,10000", 1, "1", "control,numpy", "1000,2000",
+               part("plants"))
+        if args.out:
+            with open(args.out, "w") as fh:
+                for tag in ("structural", "plants"):
+                    fh.write(open(part(tag)).read() + "\n")
+                    os.remove(part(tag))
+        return 0
+    if args.plants:
+        return plants(args.plants, args.sizes or "1000,2000", args.freqs, args.repeat, args.peer_threads,
+                      args.peers, args.big_freqs_sizes, args.out)
+    sizes = [int(s) for s in (args.sizes or "100,400,1000,2000").split(",")]
+    return classic(args.binary, sizes, [int(s) for s in args.freqs.split(",")], args.repeat, args.out)
+
+
+def classic(binary, sizes, freq_counts, repeat, out):
+    """The structural plants of benches/frequency_response.rs (real Jordan form behind a basis
+    of condition 10), rebuilt here with numpy's generator."""
     m, p = 6, 30
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -142,10 +195,10 @@ def main():
                 wfile = os.path.join(tmp, f"w{nf}.txt")
                 np.savetxt(wfile, omega, fmt="%.17g")
                 out_csv = os.path.join(tmp, "frf.csv")
-                rv = {t: rotorvib(args.binary, files, wfile, t, args.repeat, out_csv) for t in (1, 2)}
+                rv = {t: rotorvib(binary, files, wfile, t, repeat, out_csv) for t in (1, 2)}
                 g_rv = read_csv(out_csv, nf, p, m)
-                pc = {t: python_control(a, b, c, d, omega, t, args.repeat) for t in (1, 2)}
-                ne = {t: numpy_eig(a, b, c, omega, t, args.repeat) for t in (1, 2)}
+                pc = {t: python_control(a, b, c, d, omega, t, repeat) for t in (1, 2)}
+                ne = {t: numpy_eig(a, b, c, omega, t, repeat) for t in (1, 2)}
                 g_pc = np.moveaxis(pc[1][1], 2, 0)  # F x p x m
                 peak = np.abs(g_pc).max(axis=0)
                 err = (np.abs(g_rv - g_pc).max(axis=0) / peak).max()
@@ -173,8 +226,8 @@ def main():
         )
     table = "\n".join(lines)
     print(table)
-    if args.out:
-        with open(args.out, "w") as fh:
+    if out:
+        with open(out, "w") as fh:
             fh.write(table + "\n")
     return 0
 
