@@ -291,7 +291,7 @@ fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
     let o = bin().args(&args).current_dir(repo()).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    // The first output line (the plant's size, the frequency count) and the kernel chosen.
+    // The first output line (the plant's size, the frequency count).
     let block = &text[text.find("$ rotorvib frf ").unwrap()..];
     let line = |text: &str, prefix: &str| {
         text.lines()
@@ -304,12 +304,18 @@ fn the_frf_peak_table_of_the_cli_guide_matches_a_fresh_run() {
         line(&stdout, "plant: "),
         "docs/cli.md frf plant line"
     );
-    let kernel = |l: String| l.split(',').next().unwrap().to_string();
-    assert_eq!(
-        kernel(line(block, "path: ")),
-        kernel(line(&stdout, "path: ")),
-        "docs/cli.md frf kernel"
+    // The kernel line: the chosen kernel, its check, the count of channels without a response.
+    let path_of = |t: &str| {
+        t.lines()
+            .find(|l| l.starts_with("path: "))
+            .map(String::from)
+    };
+    let shown = path_of(&text[text.find("$ rotorvib frf ").unwrap()..]);
+    assert!(
+        shown.is_some(),
+        "docs/cli.md shows the path line of the frf run"
     );
+    assert_eq!(shown, path_of(&stdout), "docs/cli.md frf path line");
     for row in &rows {
         let fresh: Vec<&str> = stdout
             .lines()
