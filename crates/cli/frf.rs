@@ -192,33 +192,34 @@ pub fn parse_grid(spec: &str, log: bool) -> Result<Vec<f64>> {
         .parse()
         .map_err(|_| anyhow!("--freq-hz: N '{n}' is not a whole number"))?;
     if !lo.is_finite() || !hi.is_finite() || lo < 0.0 || hi < 0.0 {
-        bail!("--freq-hz: LO and HI must be finite and non-negative, got {lo} and {hi}");
+        bail!(
+            "--freq-hz: LO and HI must be finite and non-negative, got {} and {}",
+            rotorvib_ss::num(lo),
+            rotorvib_ss::num(hi)
+        );
     }
     if n == 0 {
         bail!("--freq-hz: N must be at least 1");
     }
     rotorvib_ss::check_frequency_points(n, 1, 1).map_err(|e| anyhow!("--freq-hz: {e}"))?;
     if n > 1 && hi <= lo {
-        bail!("--freq-hz: the range {lo}..{hi} Hz is empty (HI must exceed LO for N > 1)");
+        bail!(
+            "--freq-hz: the range {}..{} Hz is empty (HI must exceed LO for N > 1)",
+            rotorvib_ss::num(lo),
+            rotorvib_ss::num(hi)
+        );
     }
     if log && lo <= 0.0 {
-        bail!("--freq-hz with --log: LO must be positive, got {lo}");
+        bail!(
+            "--freq-hz with --log: LO must be positive, got {}",
+            rotorvib_ss::num(lo)
+        );
     }
-    let two_pi = 2.0 * std::f64::consts::PI;
-    Ok((0..n)
-        .map(|k| {
-            let t = if n > 1 {
-                k as f64 / (n - 1) as f64
-            } else {
-                0.0
-            };
-            let f = if log {
-                lo * (hi / lo).powf(t)
-            } else {
-                lo + (hi - lo) * t
-            };
-            two_pi * f
-        })
+    // The points in Hz as meant (exact decimal steps), the same grid a scenario's sweep uses,
+    // then ω = 2πf.
+    Ok(rotorvib_ss::frequency_grid_hz(lo, hi, n, log)
+        .into_iter()
+        .map(|f| 2.0 * std::f64::consts::PI * f)
         .collect())
 }
 

@@ -6,7 +6,7 @@
 
 use rotorvib_assembly::diag::num;
 use rotorvib_assembly::run::ReportItem;
-use rotorvib_assembly::run::report::{BandLine, ControlLine, HarmonicLine};
+use rotorvib_assembly::run::report::{BandLine, ControlLine, FeedbackLine, HarmonicLine};
 
 /// `x` with `digits` significant digits: plain decimals from 10⁻³ to 10⁵, scientific notation
 /// beyond.
@@ -139,6 +139,28 @@ fn control(c: &ControlLine) -> Vec<String> {
     vec![c.analysis.clone(), c.load_case.clone(), label, figures]
 }
 
+fn feedback(f: &FeedbackLine) -> Vec<String> {
+    let mut parts = f.devices.clone();
+    if !f.controllers.is_empty() {
+        parts.push(format!("K({})", f.controllers.join(",")));
+    }
+    let label = if parts.is_empty() {
+        "nominal".to_string()
+    } else {
+        parts.join("+")
+    };
+    let mut figures = format!("PI {:+.2} %", f.pi_percent);
+    if !f.unstable_poles.is_empty() {
+        let poles: Vec<String> = f
+            .unstable_poles
+            .iter()
+            .map(|p| format!("{:.4}{:+.4}j", p[0], p[1]))
+            .collect();
+        figures.push_str(&format!("  UNSTABLE: poles {} rad/s", poles.join(", ")));
+    }
+    vec![f.analysis.clone(), f.load_case.clone(), label, figures]
+}
+
 /// The report's lines: each harmonic record, rpm and parameter line in aligned columns
 /// (analysis, load case, device set, then the figures), the other analyses with the analysis
 /// column aligned to the same width, warnings where they arose.
@@ -256,6 +278,7 @@ pub fn report_lines(items: &[ReportItem]) -> Vec<String> {
                 ),
             ),
             ReportItem::Control(c) => Row::Cells(control(c)),
+            ReportItem::Feedback(f) => Row::Cells(feedback(f)),
             ReportItem::Study(s) => Row::Wide(
                 s.analysis.clone(),
                 format!(

@@ -207,8 +207,18 @@ fn positive_velocity_feedback_is_reported_unstable_with_its_poles() {
         }
     }
     // The report names the unstable poles.
-    let text: Vec<String> = out.report.iter().map(|i| format!("{i:?}")).collect();
-    assert!(text.iter().any(|t| t.contains("UNSTABLE")), "{text:?}");
+    let reported: Vec<&Vec<[f64; 2]>> = out
+        .report
+        .iter()
+        .filter_map(|i| match i {
+            rotorvib_assembly::run::ReportItem::Feedback(f) => Some(&f.unstable_poles),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        reported.iter().any(|p| p.len() == expect.len()),
+        "the report carries the unstable poles: {reported:?}"
+    );
 }
 
 /// The scenario's text with `from` replaced by `to`, loaded: its validation message.

@@ -267,7 +267,6 @@ pub(crate) fn feedback_control(
     spec: &FeedbackSpec,
     frf: &rotorvib_ss::FrequencyResponse,
     built: &mut Built,
-    lines: &mut Vec<String>,
 ) -> Result<(Vec<FeedbackRecord>, CsvTable), RunError> {
     let err = |reason: String| RunError::Control {
         analysis: a.name.clone(),
@@ -306,7 +305,7 @@ pub(crate) fn feedback_control(
         let outputs: Vec<usize> = model
             .sensors
             .iter()
-            .map(|s| s.output)
+            .filter_map(crate::model::Sensor::plant_output)
             .chain(ch.layout.y_outputs.iter().copied())
             .collect();
         let inputs: Vec<usize> = (0..m).chain(ch.layout.u_inputs.iter().copied()).collect();
@@ -389,8 +388,8 @@ pub(crate) fn feedback_control(
                 .map(|(s, (n0, zi))| {
                     let (nominal, with) = (n0.norm(), zi.norm());
                     SensorRecord {
-                        channel: model.plant.outputs()[s.output].name.clone(),
-                        axis: model.output_axes[s.output].clone(),
+                        channel: s.name.clone(),
+                        axis: s.axis.clone(),
                         nominal,
                         with_devices: with,
                         ratio: (nominal > 0.0).then(|| with / nominal),
@@ -446,30 +445,7 @@ pub(crate) fn feedback_control(
                 Vec::new()
             };
             let pi = rotorvib_objective::pi_percent(j, j0);
-            let mut label = c.label.clone();
-            if case.control {
-                label.push(format!("K({})", ctrl_names.join(",")));
-            }
-            let label = if label.is_empty() {
-                "nominal".to_string()
-            } else {
-                label.join("+")
-            };
             let verdict = &case.verdict;
-            let stab = if verdict.stable {
-                String::new()
-            } else {
-                let poles: Vec<String> = verdict
-                    .unstable
-                    .iter()
-                    .map(|p| format!("{:.4}{:+.4}j", p[0], p[1]))
-                    .collect();
-                format!("  UNSTABLE: poles {} rad/s", poles.join(", "))
-            };
-            lines.push(format!(
-                "{:<14} {:<16} {:<30} PI {:>+8.2} %{}",
-                a.name, lc.name, label, pi, stab
-            ));
             records.push(FeedbackRecord {
                 load_case: lc.name.clone(),
                 devices: c.label.clone(),
@@ -503,6 +479,16 @@ pub(crate) fn validate(
     d: &mut Diagnostics,
 ) -> Option<AnalysisKind> {
     let spec = cx.spec;
+    if let Some(s) = cx.sensors.iter().find(|s| s.plant_output().is_none()) {
+        d.at(
+            &a.kind.span(),
+            format!(
+                "analysis '{name}': a feedback_control analysis judges plant outputs only; \
+                 sensor '{}' is a body part",
+                s.name
+            ),
+        );
+    }
     if spec.load_cases.is_empty() || cx.sensors.is_empty() {
         d.at(
             &a.kind.span(),

@@ -276,10 +276,7 @@ pub(crate) fn run_kind(
             table
         }
         AnalysisKind::FeedbackControl(spec) => {
-            let mut lines = Vec::new();
-            let (records, table) = feedback_control(model, a, spec, frf, built, &mut lines)?;
-            out.report
-                .extend(lines.into_iter().map(crate::run::ReportItem::Text));
+            let (records, table) = feedback_control(model, a, spec, frf, built)?;
             summary.feedback = Some(records);
             table
         }

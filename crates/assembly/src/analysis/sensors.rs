@@ -52,10 +52,7 @@ impl SensorMap {
         let mut rows: Vec<usize> = model
             .sensors
             .iter()
-            .filter_map(|s| match s.channel {
-                SensorChannel::Plant(o) => Some(o),
-                SensorChannel::Internal { .. } => None,
-            })
+            .filter_map(crate::model::Sensor::plant_output)
             .collect();
         let mut taps = Vec::with_capacity(model.sensors.len());
         let mut plant_k = 0;

@@ -342,10 +342,7 @@ pub(crate) fn validate(
         // Body-part sensors are recorded with every device's internal outputs.
         None => sensors
             .iter()
-            .filter_map(|s| match s.channel {
-                crate::model::SensorChannel::Plant(o) => Some(o),
-                crate::model::SensorChannel::Internal { .. } => None,
-            })
+            .filter_map(crate::model::Sensor::plant_output)
             .collect(),
         Some(list) => list
             .iter()

@@ -118,6 +118,16 @@ pub struct Sensor {
     pub iso_weighting: Option<Iso2631Weighting>,
 }
 
+impl Sensor {
+    /// The plant output it reads, if it reads one (`None` for a body part).
+    pub fn plant_output(&self) -> Option<usize> {
+        match self.channel {
+            SensorChannel::Plant(o) => Some(o),
+            SensorChannel::Internal { .. } => None,
+        }
+    }
+}
+
 /// One diagonal entry of the parameter cost R: `weight · (value / reference)²`, charged to every
 /// configuration that contains the device.
 #[derive(Debug, Clone, PartialEq)]

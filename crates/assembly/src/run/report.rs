@@ -89,6 +89,25 @@ pub enum ReportItem {
     Control(ControlLine),
     /// A study: its rows and the statistics of PI over them.
     Study(StudyLine),
+    /// One load case and configuration of a feedback-control analysis.
+    Feedback(FeedbackLine),
+}
+
+/// One configuration of a feedback-control analysis as the report shows it.
+#[derive(Debug, Clone)]
+pub struct FeedbackLine {
+    /// Analysis.
+    pub analysis: String,
+    /// Load case.
+    pub load_case: String,
+    /// Passive devices of the configuration (empty: fixtures only).
+    pub devices: Vec<String>,
+    /// Controllers closed (empty: the passive configuration alone).
+    pub controllers: Vec<String>,
+    /// PI of the configuration, percent.
+    pub pi_percent: f64,
+    /// The closed loop's poles in the right half-plane, `[re, im]` in rad/s (empty: stable).
+    pub unstable_poles: Vec<[f64; 2]>,
 }
 
 /// One configuration of a harmonic-control analysis as the report shows it.
@@ -489,6 +508,18 @@ pub(crate) fn items_for(
                     .as_ref()
                     .map(|c| c.actuators.iter().map(|x| x.force_n).collect()),
                 limits_exceeded: r.control.as_ref().is_some_and(|c| c.limits_exceeded),
+            }));
+        }
+    }
+    if let Some(records) = &s.feedback {
+        for r in records {
+            out.push(ReportItem::Feedback(FeedbackLine {
+                analysis: a.name.clone(),
+                load_case: r.load_case.clone(),
+                devices: r.devices.clone(),
+                controllers: r.controllers.clone(),
+                pi_percent: r.pi_percent,
+                unstable_poles: r.stability.unstable_poles.clone(),
             }));
         }
     }
