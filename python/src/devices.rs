@@ -168,8 +168,8 @@ impl PyDevice {
                 })
             }
         };
-        let ax = TerminalAxis::parse(axis)
-            .map_err(|e| errors::plain("DeviceError", e.to_string()))?;
+        let ax =
+            TerminalAxis::parse(axis).map_err(|e| errors::plain("DeviceError", e.to_string()))?;
         let mut input = PresetInput::new(&params, &ax, rotor_speed_rad_s);
         input.cushion = cushion;
         let built = desc

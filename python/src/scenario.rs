@@ -234,14 +234,14 @@ fn failure_to_py(f: Failure) -> PyErr {
     }
 }
 
-/// One event for the caller's `progress` callback; the run's thread waits until `ack` is
-/// dropped, that is until the callback has returned.
+/// One event for the caller's `progress` callback; the run's thread waits until `_ack` is
+/// dropped (with the event), that is until the callback has returned.
 struct Event {
     stage: &'static str,
     name: String,
     index: usize,
     count: usize,
-    ack: mpsc::Sender<()>,
+    _ack: mpsc::Sender<()>,
 }
 
 /// The run's side of the `progress` callback: without one, reporting costs nothing.
@@ -260,7 +260,7 @@ impl Reporter {
             name: name.to_string(),
             index,
             count,
-            ack,
+            _ack: ack,
         };
         if tx.send(event).is_ok() {
             // Err once the event is dropped: the callback returned or the run was stopped.

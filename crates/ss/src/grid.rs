@@ -8,7 +8,7 @@
 //! The points themselves are numbers as the user means them: [`frequency_grid_hz`] computes a
 //! linear grid as `(lo·(n−1−k) + hi·k)/(n−1)` (one rounding, so a step of 0.25 Hz gives 125, not
 //! 124.99999999999999) and rounds every interior point to 12 significant digits
-//! ([`as_meant`](crate::as_meant)); [`hz_of_rad_s`] turns an angular frequency back into such a number, so a
+//! ([`as_meant`]); [`hz_of_rad_s`] turns an angular frequency back into such a number, so a
 //! table printed from ω = 2π·f shows f as it was asked for.
 
 use crate::numbers::as_meant;
@@ -80,7 +80,7 @@ pub fn check_frequency_points(
 }
 
 /// The frequency in Hz of an angular frequency `omega_rad_s`, as meant: ω/(2π) by
-/// [`as_meant`](crate::as_meant), so that a point of [`frequency_grid_hz`] reads back exactly after
+/// [`as_meant`], so that a point of [`frequency_grid_hz`] reads back exactly after
 /// `2π·f`.
 pub fn hz_of_rad_s(omega_rad_s: f64) -> f64 {
     as_meant(omega_rad_s / std::f64::consts::TAU)
@@ -91,7 +91,7 @@ pub fn hz_of_rad_s(omega_rad_s: f64) -> f64 {
 ///
 /// A linear point is `(lo·(n−1−k) + hi·k)/(n−1)`, exact whenever the ends and the step are
 /// short decimals held exactly (integers, halves, quarters…); every interior point is then
-/// rounded by [`as_meant`](crate::as_meant) unless that would make it equal its neighbour (a range narrower than
+/// rounded by [`as_meant`] unless that would make it equal its neighbour (a range narrower than
 /// 12 digits resolve keeps its unrounded points). The ends are `lo_hz` and `hi_hz` themselves.
 /// The caller bounds `n` first ([`check_frequency_points`]).
 ///
